@@ -190,6 +190,7 @@ void X2Nodes::handle(const can::Frame& f, Time now) {
   if (sync) step_plant(now);
   for (auto& n : nodes_) n->handle(f, now);
   if (sync) count_cycle();
+  publish_drive_states();
 }
 
 void X2Nodes::advance(Time now) {
@@ -200,6 +201,12 @@ void X2Nodes::advance(Time now) {
 
 void X2Nodes::tick(Time now) {
   for (auto& n : nodes_) n->tick(now);
+  publish_drive_states();
+}
+
+void X2Nodes::publish_drive_states() {
+  for (int j = 0; j < dev::kJoints; ++j)
+    drive_state_[j].store(nodes_[j]->cia402()->state(), std::memory_order_relaxed);
 }
 
 void X2Nodes::count_cycle() {

@@ -110,6 +110,11 @@ class X2Nodes final : public can::FrameSink {
   const Vec4& applied_torque() const { return applied_; }
   std::uint64_t steps() const { return steps_; }
   std::uint64_t frames_dropped() const { return dropped_.load(); }
+  // Each drive's CiA 402 state as of the last frame, period or timer run handled; readable from
+  // any thread (in real time the runner thread owns the nodes), e.g. to report drive faults.
+  canopen::Cia402State drive_state(int joint) const {
+    return drive_state_.at(joint).load(std::memory_order_relaxed);
+  }
 
   // ---- fault injection ----
   void suppress_heartbeat(NodeId id, bool on) { node(id).suppress_heartbeat(on); }
@@ -135,6 +140,7 @@ class X2Nodes final : public can::FrameSink {
   void write_objects();
   Vec4 commanded_torque();
   void count_cycle();
+  void publish_drive_states();
   canopen::SlaveNode& drive_node(int joint, const char* what);
 
   devices::X2Config hw_;
@@ -155,6 +161,7 @@ class X2Nodes final : public can::FrameSink {
   std::atomic<NodeId> burst_node_{0};
   std::atomic<bool> imu_silent_{false};
   std::atomic<std::uint64_t> dropped_{0};
+  std::array<std::atomic<canopen::Cia402State>, devices::kJoints> drive_state_{};
 };
 
 }  // namespace exodyad::sim
