@@ -2,8 +2,9 @@
 // an engine in another process (or on another machine) can be tried against it.
 //   exodyad sim --bus-a IF --bus-b IF [--imu-bus-a IF] [--imu-bus-b IF] [--seed N]
 //               [--duration S] [--period MS] [--urdf FILE]
-// Prints one "ready" line on stdout once the nodes are on the bus, then runs until SIGINT or
-// SIGTERM (or --duration) and exits 0.
+// Prints one "ready" line on stdout once the nodes are on the bus and a line for every change
+// of a drive's CiA 402 state (so that a test sees the drives fault by themselves when the engine
+// dies), then runs until SIGINT or SIGTERM (or --duration) and exits 0.
 #include <getopt.h>
 #include <unistd.h>
 
@@ -41,8 +42,9 @@ constexpr const char* kSimUsage =
     "The plants advance with the wall clock whether or not SYNCs arrive: an engine that\n"
     "dies leaves drives that fault by themselves when their heartbeat consumer times out.\n"
     "\n"
-    "Prints 'exodyad sim: ready ...' on stdout when the nodes have booted, then runs until\n"
-    "SIGINT or SIGTERM (exit 0).\n"
+    "Prints 'exodyad sim: ready ...' on stdout when the nodes have booted, then a line\n"
+    "'exodyad sim: exo A: drive left hip (node 1): switched on -> fault' for every change\n"
+    "of a drive's state, and runs until SIGINT or SIGTERM (exit 0).\n"
     "\n"
     "options:\n"
     "  -a, --bus-a IF        exo A's drives and sensors (e.g. vcan0); required\n"
@@ -230,11 +232,30 @@ int run_sim(int argc, char** argv) {
               static_cast<unsigned long long>(o.seed), o.period_ms);
   std::fflush(stdout);
 
+  // Drive states, polled (the nodes belong to the dyad's threads; drive_state() is atomic).
+  std::array<std::array<canopen::Cia402State, devices::kJoints>, 2> shown{};
+  const auto report_drive_states = [&] {
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < devices::kJoints; ++j) {
+        const canopen::Cia402State now = dyad->nodes(i).drive_state(j);
+        if (now == shown[i][j]) continue;
+        std::printf("exodyad sim: exo %s: drive %s (node %u): %s -> %s\n",
+                    config.hw[i].name.c_str(), devices::joint_name(j),
+                    unsigned{config.hw[i].drive_nodes[j]}, canopen::to_string(shown[i][j]),
+                    canopen::to_string(now));
+        std::fflush(stdout);
+        shown[i][j] = now;
+      }
+  };
+  for (auto& exo : shown) exo.fill(canopen::Cia402State::NotReadyToSwitchOn);
+  report_drive_states();
+
   while (!g_stop) {
+    report_drive_states();
     if (o.duration &&
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >= *o.duration)
       break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   dyad->stop();
   const double ran = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -12,6 +12,10 @@ enum ExitStatus : int {
   kExitUsage = 2,    // command line: unknown option, missing argument
   kExitInvalid = 3,  // invalid input file: a protocol or hardware description that fails its
                      // checks (syntax, unknown key, unit or range, a limit) - nothing moved
+                     // (run: also a Lua error mid-trial, after the trial was ramped out)
+  kExitFault = 4,    // run: stopped by the safety supervisor (a fault; events.csv says which)
+  kExitInterrupted = 130,  // run: Ctrl-C or SIGTERM (128 + SIGINT): the coupling was ramped out
+                           // and the session closed; a second Ctrl-C safe-stopped both exos
 };
 
 struct Command {
@@ -28,5 +32,6 @@ int run_bus(int argc, char** argv);  // cmd_bus.cpp
 int run_report(int argc, char** argv);  // cmd_report.cpp
 int run_sim(int argc, char** argv);     // cmd_sim.cpp
 int run_check(int argc, char** argv);   // cmd_check.cpp
+int run_run(int argc, char** argv);     // cmd_run.cpp
 
 }  // namespace exodyad::cli

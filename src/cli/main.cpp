@@ -14,10 +14,12 @@ namespace exodyad::cli {
 namespace {
 
 // Only implemented subcommands are listed.
-constexpr std::array<Command, 4> kCommands{{
+constexpr std::array<Command, 5> kCommands{{
     {"bus", "CAN bring-up: dump and send frames (candump/cansend syntax)", run_bus},
     {"check", "check a protocol on a virtual clock and print its timeline", run_check},
     {"report", "metrics and figures of a session folder (the paper's analysis)", run_report},
+    {"run", "run a protocol on the dyad (the simulated one by default) into a session folder",
+     run_run},
     {"sim", "the simulated dyad as CANopen nodes on CAN buses, in real time", run_sim},
 }};
 

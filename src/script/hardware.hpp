@@ -2,16 +2,24 @@
 // Hardware descriptions (hw/*.lua): a Lua chunk returning a table, loaded in the protocol sandbox
 // (include() confined to the file's folder, e.g. include("users/paper-a.lua")) and read with a
 // Schema: unknown keys are errors with a "did you mean", types and ranges name the file, the key
-// and, when the key appears once in the file, its line.
+// path and its line (table_lines.hpp finds the line from the whole path).
 //
-// This is the skeleton: name, description and the safety limits. The engine step registers the
-// dyad's keys (per exo CAN interfaces, node ids, drive mapping, strain gauges, model overrides;
-// which exo is A and which is B; which files of hw/users/ are the simulated users, loaded with
-// user_profiles.hpp) in hardware_schema() and adds their struct to HardwareDescription.
+// The table describes the whole dyad (engine::DyadConfig): the control rate, the bus-load
+// ceiling, the URDF, the safety limits (`limits`: what protocols may tighten; they are also the
+// limits of WECC on both exos and of the coupling), the supervisor, the real-time settings,
+// per exo (`A`, `B`: which device is user A's and which is B's) the CAN interfaces, node ids,
+// drive mapping, strain-gauge and foot calibration, handle, IMU, heartbeats, model overrides,
+// estimator and WECC; and for the built-in simulated dyad (`simulated = true`) the simulated
+// users (hw/users/*.lua) and plants. Keys absent from the file keep the engine's defaults
+// (engine::DyadConfig, or engine::simulated_dyad_defaults() when simulated), so hw/sim-dyad.lua
+// loads to exactly simulated_dyad_defaults(). hardware_fields() lists every key for man/
+// exodyad-hw.5 (the per-exo and per-plant keys once, under A and simulator.A).
+#include <array>
 #include <filesystem>
 #include <string>
 #include <vector>
 
+#include "engine/dyad_config.hpp"
 #include "script/limits.hpp"
 #include "script/sandbox.hpp"
 #include "script/schema.hpp"
@@ -21,15 +29,48 @@ namespace exodyad::script {
 struct HardwareDescription {
   std::string name;         // default: the file's stem
   std::string description;  // may be empty
-  std::string file;         // display path, "" for the built-in defaults
-  SafetyLimits limits;      // what protocols may tighten
+  std::string file;         // display path, "" for a description made in C++ (describe_dyad)
+  std::string text;         // the file's text (session.json), "" when made in C++
+  SafetyLimits limits;      // what protocols may tighten (also in dyad: WECC's and the coupling's)
+  engine::DyadConfig dyad;  // everything the engine is configured with, SI
+  // The recorded ankle path the visual feedback scales (display::ReferenceTrajectory file).
+  std::filesystem::path feedback_reference;
+  // The simulated users' files as given (display paths), "" for a built-in profile.
+  std::array<std::string, engine::kExos> user_files;
 };
 
-const Schema<HardwareDescription>& hardware_schema();
+// Every key: documented paths, types, units, ranges and the engine's defaults.
 std::vector<FieldDoc> hardware_fields();
 
-// Throws ScriptError("hw/x.lua:12", "limits.motor_torque.hip: ...").
+// Throws ScriptError("hw/x.lua:12", "A.drives.left_knee.sign: ...") for anything wrong with the
+// description, its users' files, a missing URDF or reference file, duplicate node ids and
+// whatever engine::DyadConfig::validate() refuses.
 HardwareDescription load_hardware(const std::filesystem::path& file,
                                   const SandboxOptions& options = {});
+
+// A description of a dyad configured in C++ (tests, defaults): its limits taken from the dyad's
+// WECC and coupling limits.
+HardwareDescription describe_dyad(const engine::DyadConfig& dyad, std::string name = "built-in");
+
+// The safety limits a dyad's configuration carries (exo A's WECC limits, hip = left hip, knee =
+// left knee; the coupling limits), and back into both exos (WECC keeps its torque_rate_max).
+SafetyLimits safety_limits_of(const engine::DyadConfig& dyad);
+void apply_limits(const SafetyLimits& limits, engine::DyadConfig& dyad);
+
+// The same description on the built-in simulated dyad (exodyad check's simulated run of a lab
+// description): every interface "simulated", simulated = true, the rest unchanged.
+HardwareDescription simulated_variant(const HardwareDescription& hw);
+
+// Every key's value in the file's unit as text (%.17g for numbers): two descriptions whose
+// values all agree configure the engine alike. Keys of absent optional tables read "absent".
+struct HardwareValue {
+  std::string path;
+  std::string value;
+};
+std::vector<HardwareValue> hardware_values(const HardwareDescription& hw);
+
+// The folder of the shipped data (sim-dyad.lua, x2.urdf, users/, reference/): PREFIX/share/
+// exodyad/hw next to the installed binary, else the source tree's hw/.
+std::filesystem::path data_hw_dir();
 
 }  // namespace exodyad::script

@@ -6,9 +6,11 @@ exodyad_add_test(test_script
           test_hardware.cpp test_man_pages.cpp
   LIBS exodyad::script)
 
+# The hardware description as the engine's whole configuration, and the engine-backed host.
+exodyad_add_test(test_script_hw SOURCES test_hw_keys.cpp LIBS exodyad::script)
+exodyad_add_test(test_script_host SOURCES test_engine_host.cpp LIBS exodyad::script)
+
 exodyad_add_test(test_script_cli SOURCES test_check_cli.cpp LIBS exodyad::script)
 add_dependencies(test_script_cli exodyad)
 
-if(TARGET exodyad_sim)
-  exodyad_add_test(test_script_users SOURCES test_user_profiles.cpp LIBS exodyad::script)
-endif()
+exodyad_add_test(test_script_users SOURCES test_user_profiles.cpp LIBS exodyad::script)

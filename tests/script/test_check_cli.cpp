@@ -43,7 +43,7 @@ TEST(CheckCli, AValidConditionPrintsItsTimeline) {
   const CliRun r = check("protocols/conditions/soft.lua");
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(r.err, "");
-  EXPECT_NE(r.out.find("hardware: built-in X2 limits\n"), std::string::npos);
+  EXPECT_NE(r.out.find("sim-dyad.lua (sim-dyad)\n"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("protocol 'soft' (protocols/conditions/soft.lua)\n"), std::string::npos);
   EXPECT_NE(r.out.find("       0.0 s     60.0 s  trial 1 'soft': joint, bidirectional, K 30 "
                        "Nm/rad, C 4 Nms/rad; discard 2 cycles\n"),
@@ -63,7 +63,7 @@ TEST(CheckCli, TheSessionNeedsYesWithoutATerminal) {
   EXPECT_EQ(no.out, "");
   EXPECT_EQ(no.err.rfind("protocols/icorr2023.lua:27: prompt(\"Next: no connection.", 0), 0u)
       << no.err;
-  const CliRun yes = check("--yes protocols/icorr2023.lua");
+  const CliRun yes = check("--yes --no-sim protocols/icorr2023.lua");  // the run: tests/integration
   EXPECT_EQ(yes.status, 0) << yes.err;
   EXPECT_NE(yes.out.find("end at 808.8 s (13 min 29 s): 7 trials, 6 rests, 7 prompts\n"),
             std::string::npos)
@@ -102,7 +102,8 @@ TEST(CheckCli, UsageErrorsExitWithTwo) {
   EXPECT_EQ(check("a.lua b.lua").status, 2);
   const CliRun help = check("--help");
   EXPECT_EQ(help.status, 0);
-  EXPECT_NE(help.out.find("usage: exodyad check PROTOCOL [--hw FILE] [--yes]"), std::string::npos);
+  EXPECT_NE(help.out.find("usage: exodyad check PROTOCOL [--hw FILE] [--yes] [--no-sim]"),
+            std::string::npos);
 }
 
 TEST(CheckCli, AMissingFileIsAnInvalidProtocol) {

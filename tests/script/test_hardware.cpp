@@ -43,7 +43,8 @@ TEST(Hardware, LoadsLimitsInFileUnitsAndIncludesFromItsFolder) {
   EXPECT_DOUBLE_EQ(hw.limits.position_min[0], -20 * std::numbers::pi / 180);
   EXPECT_DOUBLE_EQ(hw.limits.position_max[2], 100 * std::numbers::pi / 180);
   EXPECT_DOUBLE_EQ(hw.limits.coupling.joint_k_max, 80);
-  EXPECT_DOUBLE_EQ(hw.limits.velocity[0], SafetyLimits{}.velocity[0]);  // built-in kept
+  // Absent keys keep the engine's defaults: WECC's joint limits.
+  EXPECT_DOUBLE_EQ(hw.limits.velocity[0], control::JointLimits{}.velocity_max[0]);
 }
 
 TEST(Hardware, NameDefaultsToTheFilesStem) {
@@ -60,14 +61,14 @@ TEST(Hardware, ErrorsNameTheKeyAndItsLine) {
       ":3: limits.motor_torque.hip: expected a number (Nm), got string \"70\"");
   EXPECT_EQ(load_error(dir, "return {\n  limits = { velocity = { knee = -1 } },\n}\n"),
             ":2: limits.velocity.knee: -1 deg/s is out of range: must be (0, 2000] deg/s");
-  // A key written twice: no single line to blame, the file and the key path say where.
+  // A leaf name written twice: the whole key path tells which one.
   EXPECT_EQ(load_error(dir,
-                       "return { limits = { motor_torque = { hip = 'a' },\n"
-                       "  power = { hip = 1 } } }\n"),
-            ": limits.motor_torque.hip: expected a number (Nm), got string \"a\"");
+                       "return { limits = { power = { hip = 1 },\n"
+                       "  motor_torque = { hip = 'a' } } }\n"),
+            ":2: limits.motor_torque.hip: expected a number (Nm), got string \"a\"");
   EXPECT_EQ(
       load_error(dir, "return {\n  limits = { rom = { knee = { min = 90, max = 80 } } },\n}\n"),
-      ": limits.rom.knee: min 90 deg must be below max 80 deg");
+      ":2: limits.rom.knee: min 90 deg must be below max 80 deg");
   EXPECT_EQ(load_error(dir, "return 42\n"),
             ": expected a table { key = value, ... }, got number 42");
   EXPECT_EQ(load_error(dir, "local x = \n"), ":2: unexpected symbol near <eof>");

@@ -1,0 +1,20 @@
+-- Two exos on Linux virtual CAN (VCAN-QEMU.md): `exodyad sim --bus-a vcan0 --bus-b vcan1` plays
+-- the X2 nodes of both users in another process, and the engine drives them over the kernel's
+-- vcan0 and vcan1 as it would two real X2s. Each backpack IMU shares its exo's channel (a vcan
+-- stage has no second pair of interfaces). Everything else keeps the engine's defaults, which
+-- are the X2's (X2-FACTS.md), the same as the simulator's nodes assume.
+return {
+  name = "vcan-dyad",
+  description = "two exos on vcan0 and vcan1 (exodyad sim in another process), IMUs on the same channels",
+  simulated = false,
+  A = {
+    can_interface = "vcan0",
+    imu = { separate_channel = false },  -- ids 0x01 (poll 0x3F) and 0x11 below SYNC's 0x080
+  },
+  B = {
+    can_interface = "vcan1",
+    imu = { separate_channel = false },
+  },
+  -- A vcan guest rarely grants SCHED_FIFO; the engine says so at start-up and runs anyway.
+  realtime = { priority = 80, lock_memory = false },
+}

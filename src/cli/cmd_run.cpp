@@ -1,0 +1,250 @@
+// exodyad run PROTOCOL [--hw FILE] [--fast] [--yes] [--out DIR] [--seed N] [--display-port N]
+//                      [--display-bind ADDR] [--display-allow CIDR] [--no-display] [--quiet]
+// Runs a protocol on the dyad (script::EngineHost over the engine): the protocol's checks on the
+// virtual clock first (nothing moves before they passed), then the session folder, start-up,
+// torque enabled explicitly, the protocol with a live status line, the session closed.
+// Issue 9 adds --repl here: the REPL shares the Lua thread and the host of steps 4-6.
+#include <getopt.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "cli/command.hpp"
+#include "cli/run_support.hpp"
+#include "display/reference_trajectory.hpp"
+#include "model/model.hpp"
+
+namespace exodyad::cli {
+namespace {
+
+constexpr const char* kRunUsage =
+    "usage: exodyad run PROTOCOL [--hw FILE] [--fast] [--yes] [--out DIR] [--seed N]\n"
+    "                   [--display-port N] [--display-bind ADDR] [--display-allow CIDR]\n"
+    "                   [--no-display] [--quiet]\n"
+    "\n"
+    "Run a protocol on the dyad: first its checks on a virtual clock (as 'exodyad\n"
+    "check'; nothing moves before they pass), then the session folder, the engine's\n"
+    "start-up (bus load, nodes, strain-gauge zeroing), torque enabled, the protocol's\n"
+    "trials with a live status line, and the session closed. Prints where the session\n"
+    "folder is ('exodyad report DIR' analyses it).\n"
+    "\n"
+    "Ctrl-C (or SIGTERM) ramps the coupling down to transparency, ends the trial and\n"
+    "the run cleanly; a second Ctrl-C stops both exoskeletons at once (safe stop).\n"
+    "\n"
+    "options:\n"
+    "  -w, --hw FILE            hardware description (default: the simulated dyad,\n"
+    "                           hw/sim-dyad.lua of the installation)\n"
+    "  -f, --fast               stepped clock: as fast as the computer goes (the\n"
+    "                           simulated dyad only)\n"
+    "  -y, --yes                answer every prompt automatically (logged); without it\n"
+    "                           prompts are asked on the terminal, or are errors when\n"
+    "                           stdin is not one\n"
+    "  -o, --out DIR            the session folder (default sessions/<date>_<protocol>/)\n"
+    "  -s, --seed N             seed of the simulated dyad (default: the description's)\n"
+    "      --display-port N     port of the visual feedback page (default 8088, 0: any)\n"
+    "      --display-bind ADDR  IPv4 address it listens on (default 127.0.0.1)\n"
+    "      --display-allow CIDR remote clients allowed besides loopback (repeatable)\n"
+    "      --no-display         serve no page (a simulated user still sees the path)\n"
+    "  -q, --quiet              no status line\n"
+    "  -h, --help               show this help and exit\n"
+    "\n"
+    "exit status: 0 completed; 1 environment or hardware failure (start-up, a bus, the\n"
+    "session folder, the display); 2 usage; 3 invalid protocol or hardware description\n"
+    "(also a Lua error during a trial, after it was ramped out); 4 stopped by a safety\n"
+    "fault; 130 interrupted (Ctrl-C, SIGTERM, or 'abort' at a prompt).\n";
+
+int usage_error(const std::string& message) {
+  std::fprintf(stderr, "exodyad run: %s\n%s", message.c_str(), kRunUsage);
+  return kExitUsage;
+}
+
+struct RunArgs {
+  std::string protocol, hw, out;
+  bool fast = false, yes = false, quiet = false, no_display = false;
+  std::optional<std::uint64_t> seed;
+  display::DisplayOptions display;
+};
+
+// 0 = parsed; otherwise the exit status.
+int parse(int argc, char** argv, RunArgs& a, bool& help) {
+  enum { kPort = 1000, kBind, kAllow, kNoDisplay };
+  static const option kLong[] = {
+      {"hw", required_argument, nullptr, 'w'},
+      {"fast", no_argument, nullptr, 'f'},
+      {"yes", no_argument, nullptr, 'y'},
+      {"out", required_argument, nullptr, 'o'},
+      {"seed", required_argument, nullptr, 's'},
+      {"display-port", required_argument, nullptr, kPort},
+      {"display-bind", required_argument, nullptr, kBind},
+      {"display-allow", required_argument, nullptr, kAllow},
+      {"no-display", no_argument, nullptr, kNoDisplay},
+      {"quiet", no_argument, nullptr, 'q'},
+      {"help", no_argument, nullptr, 'h'},
+      {nullptr, 0, nullptr, 0},
+  };
+  int c;
+  while ((c = getopt_long(argc, argv, "w:fyo:s:qh", kLong, nullptr)) != -1) {
+    switch (c) {
+      case 'w':
+        a.hw = optarg;
+        break;
+      case 'f':
+        a.fast = true;
+        break;
+      case 'y':
+        a.yes = true;
+        break;
+      case 'o':
+        a.out = optarg;
+        break;
+      case 's': {
+        std::uint64_t v = 0;
+        if (!parse_u64(optarg, v)) return usage_error("--seed: not a non-negative integer");
+        a.seed = v;
+        break;
+      }
+      case kPort: {
+        long v = 0;
+        if (!parse_int(optarg, 0, 65535, v)) return usage_error("--display-port: 0..65535");
+        a.display.port = static_cast<int>(v);
+        break;
+      }
+      case kBind:
+        a.display.bind = optarg;
+        break;
+      case kAllow:
+        a.display.allow.emplace_back(optarg);
+        break;
+      case kNoDisplay:
+        a.no_display = true;
+        break;
+      case 'q':
+        a.quiet = true;
+        break;
+      case 'h':
+        help = true;
+        return 0;
+      default:
+        std::fputs(kRunUsage, stderr);
+        return kExitUsage;
+    }
+  }
+  if (optind >= argc) return usage_error("missing PROTOCOL");
+  if (argc - optind > 1) return usage_error("exactly one PROTOCOL expected");
+  a.protocol = argv[optind];
+  return 0;
+}
+
+int exit_status(const script::RunResult& r, const script::EngineHost& host) {
+  if (!host.failure().empty()) return kExitFailure;
+  switch (host.stop_reason()) {
+    case script::EngineHost::Stop::kInterrupted:
+      return kExitInterrupted;
+    case script::EngineHost::Stop::kFault:
+      return kExitFault;
+    case script::EngineHost::Stop::kLogFailure:
+      return kExitFailure;
+    case script::EngineHost::Stop::kNone:
+      break;
+  }
+  if (r.status == script::RunStatus::Error) return kExitInvalid;
+  if (r.status == script::RunStatus::Cancelled) return kExitInterrupted;  // 'abort' at a prompt
+  return kExitOk;
+}
+
+}  // namespace
+
+int run_run(int argc, char** argv) {
+  RunArgs a;
+  bool help = false;
+  if (const int status = parse(argc, argv, a, help); status != 0) return status;
+  if (help) {
+    std::fputs(kRunUsage, stdout);
+    return kExitOk;
+  }
+  install_signal_handlers();  // a Ctrl-C from now on is never lost
+
+  // 1. The hardware description and the protocol's checks: nothing exists or moves before.
+  std::optional<script::HardwareDescription> hw = load_hw_or_report(a.hw);
+  if (!hw) return kExitInvalid;
+  if (a.fast && !hw->dyad.simulated)
+    return usage_error("--fast needs the simulated dyad (" + hw->file +
+                       " describes real exos, which run in real time)");
+  if (a.seed) {
+    if (!hw->dyad.simulated) return usage_error("--seed needs the simulated dyad");
+    hw->dyad.simulator.seed = *a.seed;
+  }
+  const script::PromptMode prompts = script::prompt_mode(a.yes, isatty(STDIN_FILENO) == 1);
+  const script::RunResult dry = dry_run(a.protocol, *hw, prompts);
+  if (dry.status != script::RunStatus::Completed) {
+    std::fprintf(stderr, "%s\n", dry.error.empty() ? "cancelled" : dry.error.c_str());
+    return kExitInvalid;
+  }
+  if (interrupted_early()) return kExitInterrupted;
+  bool feedback = false;
+  for (const script::TrialSpec& t : dry.timeline.trials) feedback = feedback || t.feedback;
+
+  // 2. The session folder and the engine (no bus touched yet).
+  script::EngineHostOptions o;
+  o.clock = a.fast ? engine::ClockKind::kStepped : engine::ClockKind::kRealTime;
+  o.session.info.protocol_name = dry.timeline.protocol.name;
+  o.session.info.protocol_path = dry.timeline.protocol.file;
+  o.session.out_dir = a.out;
+  o.input_fd = STDIN_FILENO;
+  o.status = a.quiet                    ? script::EngineHostOptions::Status::kNone
+             : isatty(STDOUT_FILENO) == 1 ? script::EngineHostOptions::Status::kTerminal
+                                          : script::EngineHostOptions::Status::kLines;
+  o.planned_trials = static_cast<int>(dry.timeline.trials.size());
+  o.serve_display = feedback && !a.no_display;
+  o.display = a.display;
+  std::unique_ptr<script::EngineHost> host;
+  try {
+    host = std::make_unique<script::EngineHost>(*hw, std::move(o));
+  } catch (const log::LogError& e) {
+    std::fprintf(stderr, "exodyad run: %s\n", e.what());
+    return kExitFailure;
+  } catch (const std::exception& e) {  // configuration, URDF, reference trajectory
+    std::fprintf(stderr, "%s: %s\n", hw->file.c_str(), e.what());
+    return kExitInvalid;
+  }
+  std::cout << "session: " << host->session_dir().string() << "\n"
+            << "hardware: " << (hw->file.empty() ? hw->name : hw->file) << " ("
+            << (hw->dyad.simulated ? "simulated dyad" : "real exos") << ", "
+            << (a.fast ? "stepped clock" : "real time") << ")\n"
+            << "protocol: " << dry.timeline.protocol.name << ", " << dry.timeline.trials.size()
+            << " trials, " << dry.timeline.end << " s; checks passed\n"
+            << std::flush;
+
+  // 3. The run: start-up when the protocol first reaches the engine, then its trials.
+  script::RunResult r;
+  {
+    const SignalRoute route(*host);
+    script::RunOptions ro;
+    ro.prompts = prompts;
+    script::EngineHost* h = host.get();
+    ro.sandbox.print = [h](std::string_view text) {
+      std::printf("[%8.1f s] %.*s\n", h->now(), static_cast<int>(text.size()), text.data());
+    };
+    r = script::run_protocol(a.protocol, *host, ro);
+    if (r.status == script::RunStatus::Error && host->failure().empty()) host->log_error(r.error);
+    host->finish();
+  }
+  const int status = exit_status(r, *host);
+  if (!host->failure().empty()) {
+    std::fprintf(stderr, "exodyad run: %s\n", host->failure().c_str());
+  } else if (status == kExitInvalid) {
+    std::fprintf(stderr, "%s\n", r.error.c_str());
+  } else if (status != kExitOk) {
+    const std::string why = host->stop_message();
+    std::fprintf(stderr, "exodyad run: %s\n",
+                 why.empty() ? "the operator aborted at a prompt" : why.c_str());
+  }
+  std::cout << "session " << (status == kExitOk ? "complete" : "closed") << ": "
+            << host->session_dir().string() << "\n";
+  return status;
+}
+
+}  // namespace exodyad::cli

@@ -1,0 +1,94 @@
+#include "cli/run_support.hpp"
+
+#include <atomic>
+#include <cerrno>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+
+#include "script/virtual_host.hpp"
+
+namespace exodyad::cli {
+namespace {
+
+std::atomic<script::EngineHost*> g_host{nullptr};
+volatile std::sig_atomic_t g_early = 0;
+static_assert(std::atomic<script::EngineHost*>::is_always_lock_free);
+
+// Async-signal-safe: an atomic load and the host's interrupt() (atomic stores only).
+void on_signal(int sig) {
+  script::EngineHost* host = g_host.load();
+  if (host == nullptr) {
+    g_early = 1;
+    return;
+  }
+  host->interrupt(/*escalate=*/sig == SIGINT);
+}
+
+}  // namespace
+
+std::filesystem::path default_hw_file() { return script::data_hw_dir() / "sim-dyad.lua"; }
+
+std::optional<script::HardwareDescription> load_hw_or_report(const std::string& file) {
+  try {
+    return script::load_hardware(file.empty() ? default_hw_file() : std::filesystem::path(file));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return std::nullopt;
+  }
+}
+
+bool parse_int(const char* text, long min, long max, long& out) {
+  char* end = nullptr;
+  errno = 0;
+  const long v = std::strtol(text, &end, 10);
+  if (end == text || *end != '\0' || errno != 0 || v < min || v > max) return false;
+  out = v;
+  return true;
+}
+
+bool parse_u64(const char* text, std::uint64_t& out) {
+  if (text[0] == '-' || text[0] == '\0') return false;
+  char* end = nullptr;
+  errno = 0;
+  const unsigned long long v = std::strtoull(text, &end, 10);
+  if (*end != '\0' || errno != 0) return false;
+  out = v;
+  return true;
+}
+
+script::RunResult dry_run(const std::filesystem::path& protocol,
+                          const script::HardwareDescription& hw, script::PromptMode prompts) {
+  script::VirtualHost::Options vo;
+  vo.limits = hw.limits;
+  script::VirtualHost host(vo);
+  script::RunOptions o;
+  o.prompts = prompts == script::PromptMode::Ask ? script::PromptMode::AssumeYes : prompts;
+  o.sandbox.print = [](std::string_view) {};
+  script::RunResult r = script::run_protocol(protocol, host, o);
+  r.dry_run = true;
+  return r;
+}
+
+void install_signal_handlers() {
+  struct sigaction sa;
+  std::memset(&sa, 0, sizeof sa);
+  sa.sa_handler = &on_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESTART;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+bool interrupted_early() { return g_early != 0; }
+
+SignalRoute::SignalRoute(script::EngineHost& host) {
+  install_signal_handlers();
+  g_host.store(&host);
+  if (g_early) host.interrupt(false);
+}
+
+SignalRoute::~SignalRoute() { g_host.store(nullptr); }
+
+}  // namespace exodyad::cli

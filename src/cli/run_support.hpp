@@ -1,0 +1,48 @@
+#pragma once
+// What `exodyad run` and `exodyad check` share: the hardware description (default: the shipped
+// hw/sim-dyad.lua), the dry run of a protocol on the virtual clock, strict number options, and
+// the engine-backed run itself (an EngineHost with Ctrl-C / SIGTERM wired to it).
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "script/engine_host.hpp"
+#include "script/hardware.hpp"
+#include "script/protocol_runner.hpp"
+
+namespace exodyad::cli {
+
+// hw/sim-dyad.lua of the installation (or of the source tree of a build not installed).
+std::filesystem::path default_hw_file();
+
+// Loads `file` (empty: default_hw_file()); on an error prints it ("file:line: reason") and
+// returns nullopt (exit status 3).
+std::optional<script::HardwareDescription> load_hw_or_report(const std::string& file);
+
+// Strict parsing of option values: the whole text, in range.
+bool parse_int(const char* text, long min, long max, long& out);
+bool parse_u64(const char* text, std::uint64_t& out);
+
+// The protocol on a VirtualHost with the hardware's limits (prompts answered, print silent):
+// nothing moves before this completed.
+script::RunResult dry_run(const std::filesystem::path& protocol,
+                          const script::HardwareDescription& hw, script::PromptMode prompts);
+
+// While it lives, SIGINT and SIGTERM go to host.interrupt() (the handlers only set flags and call
+// the engine's async-signal-safe entries); declare it after the host, so it goes first.
+class SignalRoute {
+ public:
+  explicit SignalRoute(script::EngineHost& host);
+  ~SignalRoute();
+  SignalRoute(const SignalRoute&) = delete;
+  SignalRoute& operator=(const SignalRoute&) = delete;
+};
+
+// True if a SIGINT or SIGTERM arrived before a host was there to take it (the run must not
+// start).
+bool interrupted_early();
+// Installs the handlers now (call before anything that takes long; idempotent).
+void install_signal_handlers();
+
+}  // namespace exodyad::cli

@@ -1,0 +1,386 @@
+// Hardware descriptions as the engine's configuration (issue 8): every key of engine::DyadConfig,
+// the shipped descriptions, the key-line locator, and bad descriptions with file:line.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <regex>
+#include <set>
+#include <string>
+
+#include "script/hardware.hpp"
+#include "script/table_lines.hpp"
+#include "script_test_support.hpp"
+
+namespace exodyad::script {
+namespace {
+
+using test::TempDir;
+constexpr double kDeg = std::numbers::pi / 180;
+
+std::map<std::string, std::string> values_of(const HardwareDescription& hw) {
+  std::map<std::string, std::string> m;
+  for (const HardwareValue& v : hardware_values(hw)) m[v.path] = v.value;
+  return m;
+}
+
+// The keys whose values differ.
+std::set<std::string> differences(const HardwareDescription& a, const HardwareDescription& b) {
+  std::set<std::string> out;
+  const auto va = values_of(a), vb = values_of(b);
+  for (const auto& [path, value] : va)
+    if (vb.at(path) != value) out.insert(path);
+  return out;
+}
+
+std::string load_error(const std::filesystem::path& file) {
+  try {
+    load_hardware(file);
+  } catch (const ScriptError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(HardwareKeys, SimDyadLoadsToExactlyTheSimulatedDefaults) {
+  test::enter_source_dir();
+  const HardwareDescription hw = load_hardware("hw/sim-dyad.lua");
+  const engine::DyadConfig expected = engine::simulated_dyad_defaults(hw.dyad.urdf);
+  EXPECT_EQ(std::filesystem::canonical(hw.dyad.urdf),
+            std::filesystem::canonical("hw/x2.urdf"));
+  EXPECT_TRUE(differences(hw, describe_dyad(expected)).empty());
+  // What the limits map onto, field by field (WECC's joint limits of both exos, the coupling).
+  for (int i = 0; i < engine::kExos; ++i) {
+    const control::JointLimits& got = hw.dyad.exo[i].wecc.limits;
+    const control::JointLimits& want = expected.exo[i].wecc.limits;
+    EXPECT_EQ(got.torque_max, want.torque_max);
+    EXPECT_EQ(got.torque_rate_max, want.torque_rate_max);
+    EXPECT_EQ(got.power_max, want.power_max);
+    EXPECT_EQ(got.velocity_max, want.velocity_max);
+    EXPECT_EQ(got.q_min, want.q_min);
+    EXPECT_EQ(got.q_max, want.q_max);
+    EXPECT_EQ(hw.dyad.exo[i].hw.can_interface, "simulated");
+    EXPECT_EQ(hw.dyad.exo[i].hw.name, expected.exo[i].hw.name);
+  }
+  EXPECT_EQ(hw.dyad.coupling_limits.torque_limit_a, expected.coupling_limits.torque_limit_a);
+  EXPECT_EQ(hw.dyad.coupling_limits.joint_k_max, expected.coupling_limits.joint_k_max);
+  EXPECT_TRUE(hw.dyad.simulated);
+  // The users come from the files and are the paper's users of the C++ defaults.
+  EXPECT_EQ(hw.user_files[0], "hw/users/paper-a.lua");
+  EXPECT_EQ(hw.user_files[1], "hw/users/paper-b.lua");
+  for (const sim::UserProfileField& f : sim::user_profile_fields()) {
+    EXPECT_EQ(hw.dyad.simulator.users[0].*(f.member), expected.simulator.users[0].*(f.member))
+        << f.name;
+    EXPECT_EQ(hw.dyad.simulator.users[1].*(f.member), expected.simulator.users[1].*(f.member))
+        << f.name;
+  }
+  EXPECT_EQ(hw.feedback_reference.filename(), "normative-ankle.csv");
+}
+
+TEST(HardwareKeys, LabDyadIsTwoRealX2sOnFourChannels) {
+  test::enter_source_dir();
+  const HardwareDescription hw = load_hardware("hw/lab-dyad.lua");
+  EXPECT_FALSE(hw.dyad.simulated);
+  EXPECT_NO_THROW(hw.dyad.validate());
+  const auto& a = hw.dyad.exo[0].hw;
+  const auto& b = hw.dyad.exo[1].hw;
+  EXPECT_EQ(a.can_interface, "can0");
+  EXPECT_EQ(a.imu_interface, "can1");
+  EXPECT_EQ(b.can_interface, "can2");
+  EXPECT_EQ(b.imu_interface, "can3");
+  // X2-FACTS: hips +1, knees -1 at the drive; strain scales; master 80; torque trip 100 Nm.
+  EXPECT_EQ(a.drives[0].sign, 1);
+  EXPECT_EQ(a.drives[1].sign, -1);
+  EXPECT_EQ(b.drives[3].sign, -1);
+  EXPECT_DOUBLE_EQ(a.strain[1].scale, -0.1326);
+  EXPECT_DOUBLE_EQ(b.strain[2].scale, 0.326);
+  EXPECT_EQ(a.master_node, 80);
+  EXPECT_DOUBLE_EQ(a.drive_torque_limit, 100);
+  EXPECT_DOUBLE_EQ(*hw.dyad.exo[1].model.thigh_length, 0.39);
+  EXPECT_EQ(a.handle.dead_man_button, 3);  // green
+  EXPECT_EQ(a.handle.estop_button, 0);     // red
+  EXPECT_DOUBLE_EQ(hw.dyad.exo[0].wecc.friction.velocity_threshold, 1 * kDeg);
+  // 70 Nm in the file: WECC's torque bound on both exos.
+  EXPECT_EQ(hw.dyad.exo[1].wecc.limits.torque_max, Vec4::Constant(70));
+}
+
+TEST(HardwareKeys, VcanDyadSharesEachExosChannelWithItsImu) {
+  test::enter_source_dir();
+  const HardwareDescription hw = load_hardware("hw/vcan-dyad.lua");
+  EXPECT_FALSE(hw.dyad.simulated);
+  EXPECT_NO_THROW(hw.dyad.validate());
+  EXPECT_EQ(hw.dyad.exo[0].hw.can_interface, "vcan0");
+  EXPECT_EQ(hw.dyad.exo[1].hw.can_interface, "vcan1");
+  EXPECT_FALSE(hw.dyad.exo[0].hw.imu.separate_channel);
+  EXPECT_FALSE(hw.dyad.exo[1].hw.imu.separate_channel);
+}
+
+// A simulated description of one key written with `value` (file units).
+std::filesystem::path one_key(const TempDir& dir, const std::string& path,
+                              const std::string& value) {
+  std::string open, close;
+  std::size_t start = 0;
+  for (;;) {
+    const auto dot = path.find('.', start);
+    if (dot == std::string::npos) break;
+    open += path.substr(start, dot - start) + " = { ";
+    close += " }";
+    start = dot + 1;
+  }
+  return dir.write("one.lua", "return {\n  " + open + path.substr(start) + " = " + value + close +
+                                  ",\n}\n");
+}
+
+// Candidate values for a number of the given kind near its default, in range.
+std::vector<std::string> candidates(const FieldDoc& f, const std::string& current) {
+  const double d = std::stod(current);
+  std::vector<double> v;
+  if (f.type == "integer") {
+    v = {d + 7, d - 7, d + 1, d - 1, d - 2, -d};
+  } else {
+    v = {d * 0.9, d * 1.1, d + 0.5, d - 0.5, 0.25, 0.75};
+  }
+  std::vector<std::string> out;
+  for (double x : v) {
+    char b[40];
+    std::snprintf(b, sizeof b, "%.17g", x);
+    if (std::string(b) != current) out.emplace_back(b);
+  }
+  return out;
+}
+
+// Every number, boolean and word key, alone: it sets the value it names and nothing else (so
+// each key reaches its own field, in the unit it documents, and reads back the same).
+TEST(HardwareKeys, EveryKeySetsItsOwnFieldAndNothingElse) {
+  test::enter_source_dir();
+  TempDir dir;
+  const HardwareDescription base = load_hardware(dir.write("base.lua", "return {}\n"));
+  const auto base_values = values_of(base);
+  int checked = 0;
+  std::vector<std::string> unchecked;
+  for (const FieldDoc& f : hardware_fields()) {
+    if (f.type == "table" || f.type == "string") continue;
+    if (f.path.rfind("B.", 0) == 0) continue;  // the same keys as A
+    // Not alone: `simulated` needs interfaces (SimulatedIsTheDefault...), a quaternion's
+    // components keep it a unit (UnitsAreConvertedToSi).
+    if (f.path == "simulated" || f.path.find("backpack_in_imu.") != std::string::npos) continue;
+    const auto it = base_values.find(f.path);
+    if (it == base_values.end() || it->second == "absent") continue;  // optional tables
+    std::vector<std::string> tries;
+    if (f.type == "boolean") {
+      tries = {it->second == "true" ? "false" : "true"};
+    } else if (f.type == "number" || f.type == "integer") {
+      tries = candidates(f, it->second);
+    } else {  // a choice: "a" | "b" | ...
+      static const std::regex word("\"([^\"]*)\"");
+      for (auto w = std::sregex_iterator(f.type.begin(), f.type.end(), word);
+           w != std::sregex_iterator(); ++w)
+        if ((*w)[0].str() != f.default_value) tries.push_back((*w)[0].str());
+    }
+    bool done = false;
+    for (const std::string& value : tries) {
+      HardwareDescription hw;
+      try {
+        hw = load_hardware(one_key(dir, f.path, value));
+      } catch (const ScriptError&) {
+        continue;  // refused by a check across keys (e.g. contact_off below contact_on)
+      }
+      const std::set<std::string> changed = differences(hw, base);
+      EXPECT_EQ(changed, std::set<std::string>{f.path}) << f.path << " = " << value;
+      if (f.type == "number" || f.type == "integer") {
+        const double got = std::stod(values_of(hw).at(f.path));
+        EXPECT_NEAR(got, std::stod(value), 1e-9 * std::max(1.0, std::abs(got))) << f.path;
+      }
+      done = true;
+      break;
+    }
+    if (done) {
+      ++checked;
+    } else {
+      unchecked.push_back(f.path);
+    }
+  }
+  EXPECT_TRUE(unchecked.empty()) << "no value accepted for " << unchecked.size()
+                                 << " keys, e.g. " << (unchecked.empty() ? "" : unchecked[0]);
+  EXPECT_GT(checked, 200);
+}
+
+TEST(HardwareKeys, ExoBsKeysSetExoBOnly) {
+  test::enter_source_dir();
+  TempDir dir;
+  const HardwareDescription hw = load_hardware(
+      dir.write("b.lua",
+                "return { B = { drives = { left_knee = { offset_counts = 1200 } },\n"
+                "               estimator = { imu = { pitch_offset = 2 } } } }\n"));
+  EXPECT_EQ(hw.dyad.exo[1].hw.drives[1].offset_counts, 1200);
+  EXPECT_EQ(hw.dyad.exo[0].hw.drives[1].offset_counts, 0);
+  EXPECT_DOUBLE_EQ(hw.dyad.exo[1].estimator.imu.pitch_offset, 2 * kDeg);
+  EXPECT_DOUBLE_EQ(hw.dyad.exo[0].estimator.imu.pitch_offset, 0);
+}
+
+TEST(HardwareKeys, UnitsAreConvertedToSi) {
+  test::enter_source_dir();
+  TempDir dir;
+  const HardwareDescription hw = load_hardware(dir.write(
+      "u.lua",
+      "return {\n"
+      "  limits = { velocity = { knee = 120 } },\n"
+      "  A = { wecc = { friction = { velocity_threshold = 2 } } },\n"
+      "  simulator = { A = { belt_speed = 1.8, stop_max = { left_hip = 90 } } },\n"
+      "  B = { estimator = { imu = { backpack_in_imu = { w = 0.6, x = 0, y = 0.8, z = 0 } } } },\n"
+      "}\n"));
+  const Eigen::Quaterniond& q = hw.dyad.exo[1].estimator.imu.backpack_in_imu;
+  EXPECT_DOUBLE_EQ(q.w(), 0.6);
+  EXPECT_DOUBLE_EQ(q.y(), 0.8);
+  EXPECT_DOUBLE_EQ(hw.dyad.exo[0].estimator.imu.backpack_in_imu.w(), 1);
+  EXPECT_DOUBLE_EQ(hw.dyad.exo[1].wecc.limits.velocity_max[1], 120 * kDeg);
+  EXPECT_DOUBLE_EQ(hw.dyad.exo[1].wecc.limits.velocity_max[3], 120 * kDeg);
+  EXPECT_DOUBLE_EQ(hw.dyad.exo[0].wecc.friction.velocity_threshold, 2 * kDeg);
+  EXPECT_DOUBLE_EQ(hw.dyad.simulator.plant[0].belt_speed, 0.5);  // 1.8 km/h
+  EXPECT_DOUBLE_EQ(hw.dyad.simulator.plant[0].stop_max[0], 90 * kDeg);
+}
+
+TEST(HardwareKeys, SimulatedIsTheDefaultUntilAnExoNamesAnInterface) {
+  test::enter_source_dir();
+  TempDir dir;
+  EXPECT_TRUE(load_hardware(dir.write("s.lua", "return {}\n")).dyad.simulated);
+  const HardwareDescription real = load_hardware(dir.write(
+      "r.lua",
+      "return { A = { can_interface = 'can0', imu_interface = 'can1' },\n"
+      "         B = { can_interface = 'can2', imu = { separate_channel = false } } }\n"));
+  EXPECT_FALSE(real.dyad.simulated);
+  EXPECT_EQ(real.dyad.exo[1].hw.can_interface, "can2");
+}
+
+TEST(HardwareKeys, SimulatedVariantKeepsEverythingButTheInterfaces) {
+  test::enter_source_dir();
+  const HardwareDescription lab = load_hardware("hw/lab-dyad.lua");
+  const HardwareDescription sim = simulated_variant(lab);
+  EXPECT_TRUE(sim.dyad.simulated);
+  EXPECT_NO_THROW(sim.dyad.validate());
+  EXPECT_EQ(differences(sim, lab),
+            (std::set<std::string>{"simulated", "A.can_interface", "A.imu_interface",
+                                   "B.can_interface", "B.imu_interface"}));
+}
+
+// ---------------------------------------------------------------- bad descriptions
+
+struct Bad {
+  const char* name;
+  const char* text;
+  const char* message;  // after the file's name
+};
+
+TEST(HardwareKeys, BadDescriptionsNameFileLineAndReason) {
+  test::enter_source_dir();
+  TempDir dir;
+  dir.write("users/a.lua", "return { mass = 80 }\n");
+  const Bad cases[] = {
+      {"unknown_key", "return {\n  A = {\n    drives = { left_knee = { sing = -1 } },\n  },\n}\n",
+       ":3: A.drives.left_knee: unknown key 'sing' (did you mean 'sign'?)"},
+      {"unknown_top", "return {\n  rate = 333,\n}\n",
+       ":2: unknown key 'rate' in hardware description (did you mean 'rate_hz'?)"},
+      {"wrong_type", "return {\n  A = { bitrate = 1000000 },\n  B = { bitrate = 'fast' },\n}\n",
+       ":3: B.bitrate: expected an integer (bit/s), got string \"fast\""},
+      {"out_of_range", "return {\n  rate_hz = 5,\n}\n",
+       ":2: rate_hz: 5 Hz is out of range: must be (10, 1000] Hz"},
+      {"not_integer", "return {\n  A = { master_node = 80.5 },\n}\n",
+       ":2: A.master_node: expected an integer, got 80.5"},
+      {"bad_word", "return {\n  A = {\n    handle = { dead_man_button = 'gren' },\n  },\n}\n",
+       ":3: A.handle.dead_man_button: unknown value \"gren\" (did you mean \"green\"?); one of "
+       "\"none\" | \"red\" | \"blue\" | \"yellow\" | \"green\""},
+      {"duplicate_node",
+       "return {\n  B = {\n    drive_nodes = { left_knee = 2 },\n"
+       "    strain_nodes = { left_knee = 2 },\n  },\n}\n",
+       ":4: B.strain_nodes.left_knee: node id 2 is used twice (also B.drive_nodes.left_knee): "
+       "every node on an exo's bus needs its own id"},
+      {"urdf_missing", "return {\n  name = 'x',\n  urdf = 'nothere.urdf',\n}\n",
+       ":3: urdf: no such URDF file 'nothere.urdf' (looked for "},
+      {"user_missing", "return {\n  simulator = {\n    B = { user = 'users/nobody.lua' },\n  },\n}\n",
+       ":3: simulator.B.user: no such user profile file 'users/nobody.lua' (looked for "},
+      {"interface_missing", "return {\n  A = { can_interface = 'can0', imu_interface = 'can1' },\n"
+                            "  B = { imu = { present = false } },\n}\n",
+       ":3: B.can_interface: missing: a dyad of real exos needs each exo's CAN interface"},
+      {"interface_twice",
+       "return {\n  A = { can_interface = 'can0', imu_interface = 'can1' },\n"
+       "  B = { can_interface = 'can1', imu_interface = 'can3' },\n}\n",
+       ":3: dyad: exo B: can_interface: interface 'can1' is used twice"},
+      {"validate_heartbeat",
+       "return {\n  A = {\n    heartbeat = { master_period_ms = 50, drive_consumer_ms = 40 },\n"
+       "  },\n}\n",
+       ":3: dyad: exo A: X2 'A': heartbeat.drive_consumer_ms: must exceed "
+       "heartbeat.master_period_ms (or be 0) (got 40)"},
+      {"simulated_with_interface",
+       "return {\n  simulated = true,\n  A = { can_interface = 'can0' },\n}\n",
+       ":3: dyad: exo A: can_interface: the dyad is simulated, so every interface must be "
+       "\"simulated\" (got 'can0')"},
+      {"segment_incomplete", "return {\n  A = { model = { thigh = { mass = 3 } } },\n}\n",
+       ":2: A.model.thigh.com_along: missing (required key)"},
+      {"bad_user_file", "return {\n  simulator = { A = { user = 'users/a.lua' } },\n}\n", ""},
+  };
+  for (const Bad& c : cases) {
+    const auto file = dir.write(std::string(c.name) + ".lua", c.text);
+    const std::string msg = load_error(file);
+    const std::string expected = file.string() + c.message;
+    if (std::string(c.name) == "bad_user_file") {
+      EXPECT_EQ(msg, "no error") << "a valid user file loads";
+      continue;
+    }
+    EXPECT_EQ(msg.substr(0, expected.size()), expected) << c.name << ":\n" << msg;
+  }
+  const std::string missing = load_error(dir.path() / "nope.lua");
+  EXPECT_EQ(missing, (dir.path() / "nope.lua").string() +
+                         ": cannot read the hardware description (no such file?)");
+}
+
+TEST(HardwareKeys, AnErrorInAUsersFileNamesThatFile) {
+  test::enter_source_dir();
+  TempDir dir;
+  dir.write("users/bad.lua", "return {\n  mass = 'heavy',\n}\n");
+  const auto file = dir.write("hw.lua", "return { simulator = { A = { user = 'users/bad.lua' } } }\n");
+  EXPECT_EQ(load_error(file),
+            (dir.path() / "users/bad.lua").string() +
+                ":2: mass: expected a number (kg), got string \"heavy\"");
+}
+
+// ---------------------------------------------------------------- key lines
+
+TEST(TableLines, FindsKeysByTheirWholePath) {
+  const TableLines t = TableLines::scan(
+      "-- a comment with { braces } and a = 1\n"
+      "local s = \"}{\"\n"
+      "return {\n"
+      "  A = { drives = { left_knee = { sign = -1 } } },\n"
+      "  B = {\n"
+      "    drives = {\n"
+      "      left_knee = { sign = 1 },  --[[ } ]]\n"
+      "    },\n"
+      "    list = { 10, { x = 2 } },\n"
+      "    [\"quoted\"] = 3,\n"
+      "  },\n"
+      "}\n");
+  EXPECT_EQ(t.line_of("A.drives.left_knee.sign"), 4);
+  EXPECT_EQ(t.line_of("B.drives.left_knee.sign"), 7);
+  EXPECT_EQ(t.line_of("B.drives"), 6);
+  EXPECT_EQ(t.line_of("B.list[2].x"), 9);
+  EXPECT_EQ(t.line_of("B.quoted"), 10);
+  EXPECT_EQ(t.line_of("B.missing"), 0);          // B is written as a table: the key is absent
+  EXPECT_EQ(t.line_of("A.drives.left_hip"), 0);  // not written
+}
+
+TEST(TableLines, TablesBuiltInLocalsAreFoundByTheirUniqueTail) {
+  const TableLines t = TableLines::scan(
+      "local common = {\n"
+      "  heartbeat = { master_period_ms = 50 },\n"
+      "  bitrate = 1000000,\n"
+      "}\n"
+      "local function x2(can) return { can_interface = can, imu = { present = true } } end\n"
+      "return { A = common, B = x2('can2') }\n");
+  EXPECT_EQ(t.line_of("A.heartbeat.master_period_ms"), 2);
+  EXPECT_EQ(t.line_of("B.imu.present"), 5);
+  EXPECT_EQ(t.line_of("A"), 6);
+}
+
+}  // namespace
+}  // namespace exodyad::script
