@@ -6,6 +6,8 @@
 // fault in events.csv. Detection times are bounded from the configuration, by hand.
 #include "test_faults_support.hpp"
 
+#include <limits>
+
 #include "can/virtual_bus.hpp"
 
 namespace exodyad::engine::testing {
@@ -225,6 +227,39 @@ TEST(Faults, SaturatedStrainGaugeStopsThatExo) {
   EXPECT_LE(o.detected_after, static_cast<int>(c.strain_saturation_samples) + 1);
   EXPECT_GE(o.detected_after, static_cast<int>(c.strain_saturation_samples));
   finish_and_check_log(f, o, FaultKind::kStrainSaturated, 1, Reaction::kStopExo);
+}
+
+// A NaN in one reading (what a corrupt IMU float or a broken decode would give): the supervisor
+// sees it before any estimate is made from it, in the same tick; one sample is enough, and the
+// fault latches after the readings are finite again. The NaN reaches no torque and no log row's
+// torque.
+class NanProbe final : public TickProbe {
+ public:
+  void after_read(int exo, devices::X2Reading& r) override {
+    if (!armed || exo != 1) return;
+    r.qd[2] = std::numeric_limits<double>::quiet_NaN();  // B's right hip velocity, one sample
+    armed = false;
+  }
+  bool armed = false;
+};
+
+TEST(Faults, NanInAReadingStopsThatExo) {
+  NanProbe probe;
+  FaultSession f(sim_config(), &probe);
+  f.start_coupled_trial();
+  probe.armed = true;
+  const Outcome o = expect_fault(f, 0.1, Reaction::kStopExo, 1, FaultKind::kNonFinite,
+                                 "NaN velocity in a reading (B, right hip)");
+  EXPECT_EQ(o.detected_after, 1);  // in the tick of the sample
+  EXPECT_FALSE(probe.armed);
+  for (const TickRecord& t : f.trace)
+    for (int i = 0; i < kExos; ++i) {
+      for (double v : t.s.exo[i].motor_torque) ASSERT_TRUE(std::isfinite(v)) << t.s.tick;
+      for (double v : t.s.exo[i].tau_int_desired) ASSERT_TRUE(std::isfinite(v)) << t.s.tick;
+    }
+  finish_and_check_log(f, o, FaultKind::kNonFinite, 1, Reaction::kStopExo);
+  EXPECT_NE(f.find_event(log::EventKind::Fault, -1, "non_finite: non-finite joint velocity"),
+            nullptr);
 }
 
 // Someone pushes B's backpack forward (a fall in progress): slowly, the pitch crosses tilt_max;

@@ -155,6 +155,18 @@ inline int expect_reaction(const FaultSession& f, int k, Reaction level, int fau
   if (level >= Reaction::kStopExo) {
     for (int i = 0; i < kExos; ++i) EXPECT_TRUE(all_zero(s.exo[i].tau_int_desired)) << i;
   }
+  // And from then on, as long as the trace goes (no recovery in it): no coupling, nothing of
+  // the partner (a level 1 fade comes from the exo's own last torque, never from the partner).
+  for (std::size_t n = k; n < f.trace.size(); ++n) {
+    const Snapshot& t = f.trace[n].s;
+    EXPECT_FALSE(t.coupling_active) << "tick " << n - k << " after the fault";
+    for (int i = 0; i < kExos; ++i) {
+      EXPECT_TRUE(all_zero(t.exo[i].coupling_k)) << "tick " << n - k << " exo " << i;
+      if (level >= Reaction::kStopExo) {
+        EXPECT_TRUE(all_zero(t.exo[i].tau_int_desired)) << "tick " << n - k << " exo " << i;
+      }
+    }
+  }
   const bool damping = f.config().supervisor.stop_mode == StopMode::kDamping;
   int safe_after = -1;
   for (int i = 0; i < kExos; ++i) {
