@@ -286,7 +286,7 @@ HardwareDescription load_hardware(const fs::path& file, const SandboxOptions& op
   try {
     hwkeys::registry().schema.read(ctx, table.index(), hw);
   } catch (const ScriptError& e) {
-    ScriptError located(e.key.empty() ? shown : at.where(e.key), e.reason());
+    ScriptError located(at.where_nearest(e.key), e.reason());  // a missing key: its table
     located.key = e.key;
     throw located;
   }

@@ -28,6 +28,16 @@ int edit_distance(std::string_view a, std::string_view b) {
 }
 
 std::optional<std::string> closest(std::string_view word, std::span<const std::string> candidates) {
+  // A name without its unit suffix ("rate" for "rate_hz", "stop_max" for "stop_max_deg") names
+  // that key whatever its edit distance: the shortest such candidate.
+  std::optional<std::string> unit_less;
+  if (!word.empty())
+    for (const std::string& c : candidates)
+      if (c.size() > word.size() + 1 && c[word.size()] == '_' &&
+          edit_distance(word, std::string_view(c).substr(0, word.size())) == 0 &&
+          (!unit_less || c.size() < unit_less->size()))
+        unit_less = c;
+  if (unit_less) return unit_less;
   const int allowed = word.size() <= 1 ? 0 : word.size() <= 3 ? 1 : word.size() <= 6 ? 2 : 3;
   std::optional<std::string> best;
   int best_distance = allowed + 1;

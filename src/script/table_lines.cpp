@@ -120,6 +120,7 @@ bool is(const Token& t, const char* punct) { return t.kind == Tok::Punct && t.te
 struct Frame {
   std::vector<std::string> chain;
   bool in_return = false;
+  int root = 0;  // which top-level constructor the frame is part of
   int positional = 0;
   int nest = 0;            // open ( and [ inside the frame's current field
   bool field_start = true;  // the next token begins a field
@@ -150,6 +151,8 @@ TableLines TableLines::scan(const std::string& source) {
   TableLines out;
   const std::vector<Token> t = tokenize(source);
   std::vector<Frame> frames;
+  std::vector<int> key_root;  // per key, its top-level constructor
+  int roots = 0, last_return_root = -1;
   for (std::size_t i = 0; i < t.size(); ++i) {
     const Token& tok = t[i];
     if (is(tok, "{")) {
@@ -161,8 +164,11 @@ TableLines TableLines::scan(const std::string& source) {
         f.chain = parent.chain;
         f.chain.push_back(parent.field);
         f.in_return = parent.in_return;
+        f.root = parent.root;
       } else {
         f.in_return = i > 0 && t[i - 1].kind == Tok::Name && t[i - 1].text == "return";
+        f.root = roots++;
+        if (f.in_return) last_return_root = f.root;
       }
       frames.push_back(std::move(f));
       continue;
@@ -183,6 +189,7 @@ TableLines TableLines::scan(const std::string& source) {
         f.field = tok.text;
         out.keys_.push_back({f.chain, f.in_return, tok.line});
         out.keys_.back().chain.push_back(tok.text);
+        key_root.push_back(f.root);
         ++i;  // the '='
         continue;
       }
@@ -191,6 +198,7 @@ TableLines TableLines::scan(const std::string& source) {
         f.field = t[i + 1].text;
         out.keys_.push_back({f.chain, f.in_return, tok.line});
         out.keys_.back().chain.push_back(f.field);
+        key_root.push_back(f.root);
         i += 3;
         continue;
       }
@@ -199,6 +207,10 @@ TableLines TableLines::scan(const std::string& source) {
     if (is(tok, "(") || is(tok, "[")) ++f.nest;
     if ((is(tok, ")") || is(tok, "]")) && f.nest > 0) --f.nest;
   }
+  // The chunk's `return` is its last statement: a `return {` inside a function written before it
+  // (`local function x2(can) return {...} end`) builds a table like a local does.
+  for (std::size_t k = 0; k < out.keys_.size(); ++k)
+    out.keys_[k].in_return = key_root[k] == last_return_root;
   return out;
 }
 

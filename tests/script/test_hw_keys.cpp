@@ -3,10 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <map>
 #include <numbers>
 #include <regex>
 #include <set>
+#include <sstream>
 #include <string>
 
 #include "script/hardware.hpp"
@@ -25,12 +27,40 @@ std::map<std::string, std::string> values_of(const HardwareDescription& hw) {
   return m;
 }
 
+// Whether two numbers read back the same: within 1e-12 relative (a file's decimal literal of
+// 12 deg in rad and the C++ 12 * (pi / 180) differ in the last bit).
+bool same_number(const std::string& x, const std::string& y) {
+  char *ex = nullptr, *ey = nullptr;
+  const double dx = std::strtod(x.c_str(), &ex), dy = std::strtod(y.c_str(), &ey);
+  if (x.empty() || y.empty() || *ex != '\0' || *ey != '\0') return false;
+  return std::abs(dx - dy) <= 1e-12 * std::max(std::abs(dx), std::abs(dy));
+}
+
+// Whether two values read back the same: a number, or words and `name=number` (a user profile)
+// separated by spaces, numbers as above.
+bool same_value(const std::string& x, const std::string& y) {
+  if (x == y) return true;
+  std::istringstream sx(x), sy(y);
+  std::string wx, wy;
+  for (;;) {
+    const bool more_x = static_cast<bool>(sx >> wx), more_y = static_cast<bool>(sy >> wy);
+    if (more_x != more_y) return false;
+    if (!more_x) return true;
+    if (wx == wy) continue;
+    const auto ix = wx.find('='), iy = wy.find('=');
+    if (ix != iy) return false;
+    const std::size_t from = ix == std::string::npos ? 0 : ix + 1;
+    if (wx.compare(0, from, wy, 0, from) != 0 || !same_number(wx.substr(from), wy.substr(from)))
+      return false;
+  }
+}
+
 // The keys whose values differ.
 std::set<std::string> differences(const HardwareDescription& a, const HardwareDescription& b) {
   std::set<std::string> out;
   const auto va = values_of(a), vb = values_of(b);
   for (const auto& [path, value] : va)
-    if (vb.at(path) != value) out.insert(path);
+    if (!same_value(vb.at(path), value)) out.insert(path);
   return out;
 }
 
@@ -49,7 +79,8 @@ TEST(HardwareKeys, SimDyadLoadsToExactlyTheSimulatedDefaults) {
   const engine::DyadConfig expected = engine::simulated_dyad_defaults(hw.dyad.urdf);
   EXPECT_EQ(std::filesystem::canonical(hw.dyad.urdf),
             std::filesystem::canonical("hw/x2.urdf"));
-  EXPECT_TRUE(differences(hw, describe_dyad(expected)).empty());
+  const std::set<std::string> differing = differences(hw, describe_dyad(expected));
+  EXPECT_TRUE(differing.empty()) << ::testing::PrintToString(differing);
   // What the limits map onto, field by field (WECC's joint limits of both exos, the coupling).
   for (int i = 0; i < engine::kExos; ++i) {
     const control::JointLimits& got = hw.dyad.exo[i].wecc.limits;
@@ -70,9 +101,11 @@ TEST(HardwareKeys, SimDyadLoadsToExactlyTheSimulatedDefaults) {
   EXPECT_EQ(hw.user_files[0], "hw/users/paper-a.lua");
   EXPECT_EQ(hw.user_files[1], "hw/users/paper-b.lua");
   for (const sim::UserProfileField& f : sim::user_profile_fields()) {
-    EXPECT_EQ(hw.dyad.simulator.users[0].*(f.member), expected.simulator.users[0].*(f.member))
+    EXPECT_DOUBLE_EQ(hw.dyad.simulator.users[0].*(f.member),
+                     expected.simulator.users[0].*(f.member))
         << f.name;
-    EXPECT_EQ(hw.dyad.simulator.users[1].*(f.member), expected.simulator.users[1].*(f.member))
+    EXPECT_DOUBLE_EQ(hw.dyad.simulator.users[1].*(f.member),
+                     expected.simulator.users[1].*(f.member))
         << f.name;
   }
   EXPECT_EQ(hw.feedback_reference.filename(), "normative-ankle.csv");
@@ -137,7 +170,8 @@ std::vector<std::string> candidates(const FieldDoc& f, const std::string& curren
   const double d = std::stod(current);
   std::vector<double> v;
   if (f.type == "integer") {
-    v = {d + 7, d - 7, d + 1, d - 1, d - 2, -d};
+    // d + 40 last: the small steps of a node id land on the exo's other nodes (1-4, 9, 17-20).
+    v = {d + 7, d - 7, d + 1, d - 1, d - 2, -d, d + 40};
   } else {
     v = {d * 0.9, d * 1.1, d + 0.5, d - 0.5, 0.25, 0.75};
   }

@@ -32,6 +32,16 @@ TEST(Closest, SuggestsOnlyPlausibleTypos) {
   EXPECT_FALSE(closest("x", gains).has_value());
 }
 
+TEST(Closest, ANameWithoutItsUnitSuffixGetsTheKeyWithIt) {
+  // "rate" is 1 edit from "name" but 3 from "rate_hz": the missing unit wins.
+  const std::vector<std::string> keys = {"name", "rate_hz", "rate_hz_max", "urdf"};
+  EXPECT_EQ(closest("rate", keys).value_or(""), "rate_hz");
+  EXPECT_EQ(closest("RATE", keys).value_or(""), "rate_hz");
+  EXPECT_EQ(closest("nam", keys).value_or(""), "name");  // no head up to an underscore: a typo
+  const std::vector<std::string> rates = {"rate"};
+  EXPECT_FALSE(closest("rate", rates).has_value());  // the word itself is no hint
+}
+
 struct Pump {
   double flow = 0;  // m^3/s
   int stages = 0;
