@@ -33,5 +33,6 @@ int run_report(int argc, char** argv);  // cmd_report.cpp
 int run_sim(int argc, char** argv);     // cmd_sim.cpp
 int run_check(int argc, char** argv);   // cmd_check.cpp
 int run_run(int argc, char** argv);     // cmd_run.cpp
+int run_repl(int argc, char** argv);    // cmd_repl.cpp
 
 }  // namespace exodyad::cli

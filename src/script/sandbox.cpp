@@ -394,6 +394,15 @@ void Sandbox::define_top(const char* name) {
   lua_pop(L_, 1);
 }
 
+void Sandbox::push_globals(lua_State* thread) const {
+  lua_rawgeti(thread, LUA_REGISTRYINDEX, globals_ref_);
+}
+
+void Sandbox::clear_stop() {
+  stop_reason_.clear();
+  instructions_ = 0;
+}
+
 std::vector<std::string> Sandbox::global_names() const {
   std::vector<std::string> names;
   lua_rawgeti(L_, LUA_REGISTRYINDEX, globals_ref_);

@@ -53,6 +53,9 @@ class Sandbox {
   void define(const char* name, lua_CFunction fn);
   void define_top(const char* name);  // pops the value on the stack top
   std::vector<std::string> global_names() const;
+  // Pushes the table of the defined globals (raw, no strict metatable) on `thread`'s stack: the
+  // REPL's environment reads them through its own table (issue 9).
+  void push_globals(lua_State* thread) const;
 
   // Loads a text chunk from `file` and pushes it as a function whose _ENV is the sandbox
   // environment. Throws ScriptError("file:line", reason) on a syntax error, ScriptError("file",
@@ -72,6 +75,9 @@ class Sandbox {
   void install_hook(lua_State* thread) const;
   bool stopped() const { return !stop_reason_.empty(); }
   const std::string& stop_reason() const { return stop_reason_; }  // "file:line: runaway ..."
+  // The REPL after an interrupted or runaway command: the stop is forgotten and the budget
+  // starts again; install_hook() again on the thread that was stopped (issue 9).
+  void clear_stop();
 
   const SandboxOptions& options() const { return options_; }
   void* owner = nullptr;  // the protocol session using this sandbox, for the API functions

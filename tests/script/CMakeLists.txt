@@ -14,3 +14,11 @@ exodyad_add_test(test_script_cli SOURCES test_check_cli.cpp LIBS exodyad::script
 add_dependencies(test_script_cli exodyad)
 
 exodyad_add_test(test_script_users SOURCES test_user_profiles.cpp LIBS exodyad::script)
+
+# The REPL (issue 9): vocabulary, keys and change rules, printing (unit); the built binary on a
+# pseudo-terminal and a pipe against the simulated dyad in real time (integration).
+exodyad_add_test(test_script_repl SOURCES test_repl.cpp LIBS exodyad::script)
+exodyad_add_test(test_script_repl_pty SOURCES test_repl_pty.cpp LIBS exodyad::script
+  LABELS integration)
+target_link_libraries(test_script_repl_pty PRIVATE util)
+add_dependencies(test_script_repl_pty exodyad)

@@ -1,0 +1,201 @@
+// exodyad repl [--hw FILE] [--out DIR] [--seed N] [--max-step X] [--history FILE]
+// The interactive REPL (issue 9): the engine on the dyad (the simulated one by default) on the
+// real-time clock, and a Lua prompt on this (the script) thread with the REPL's vocabulary
+// (script/repl.hpp). The session folder records everything as a run does; with no trial open,
+// the rows go to idle.csv and every change to events.csv.
+#include <getopt.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+#include <string>
+
+#include "cli/command.hpp"
+#include "cli/run_support.hpp"
+#include "script/repl.hpp"
+#include "script/repl_commands.hpp"
+#include "script/repl_line_reader.hpp"
+#include "script/repl_params.hpp"
+
+namespace exodyad::cli {
+namespace {
+
+constexpr const char* kReplUsageHead =
+    "usage: exodyad repl [--hw FILE] [--out DIR] [--seed N] [--max-step X]\n"
+    "                    [--history FILE]\n"
+    "\n"
+    "Start the engine on the dyad (the simulated one by default) on the real-time\n"
+    "clock, torque enabled and no coupling, and an interactive Lua prompt to watch\n"
+    "and change the coupling while the users walk. Every change is checked against\n"
+    "the same limits as a protocol's trial and against the step rule, shown as\n"
+    "'old -> new (ramp N s)', ramped in by the coupling layer between ticks and\n"
+    "written to the session's events.csv (param_change, source repl, with its time);\n"
+    "a refusal says why and is logged too. The rows go to idle.csv of the session\n"
+    "folder (no trial is open).\n"
+    "\n"
+    "commands at the prompt:\n";
+
+constexpr const char* kReplUsageTail =
+    "\n"
+    "Lua at the prompt, as in the standalone interpreter: a bare expression prints\n"
+    "its value; unfinished input continues on the '>>' prompt; variables assigned\n"
+    "there live in the REPL's own table (the protocol functions - state(), now(),\n"
+    "mark(), joint{}, ... - and the libraries are read-only). Tab completes commands,\n"
+    "keys and names. Ctrl-C interrupts the running command or drops the line being\n"
+    "typed; it never changes the coupling or the safety of the users. Ctrl-D, quit\n"
+    "or SIGTERM end the session cleanly: the coupling ramps out, torque off, the log\n"
+    "is closed.\n"
+    "\n"
+    "options:\n"
+    "  -w, --hw FILE        hardware description (default: the simulated dyad,\n"
+    "                       hw/sim-dyad.lua of the installation)\n"
+    "  -o, --out DIR        the session folder (default sessions/<date>_repl/)\n"
+    "  -s, --seed N         seed of the simulated dyad (default: the description's)\n"
+    "  -m, --max-step X     largest relative change of one value per 'set' (default\n"
+    "                       0.5 = 50 % of its current value, or of its limit when it\n"
+    "                       is 0); more is refused\n"
+    "      --history FILE   history file (default: $EXODYAD_HISTORY, else\n"
+    "                       ~/.exodyad_history; an empty EXODYAD_HISTORY keeps none)\n"
+    "  -h, --help           show this help and exit\n"
+    "\n"
+    "exit status: 0 the session ended and its log is complete; 1 environment or\n"
+    "hardware failure (start-up, the session folder, the log); 2 usage; 3 invalid\n"
+    "hardware description.\n";
+
+void print_usage(std::FILE* out) {
+  std::fputs(kReplUsageHead, out);
+  for (const script::ReplCommandDoc& d : script::repl_command_docs())
+    std::fprintf(out, "  %-15s %s\n", d.usage, d.doc);
+  std::fputs("\nkeys of set (therapists' units, as in joint{} and task{}):\n", out);
+  for (const std::string& k : script::param_key_help()) std::fprintf(out, "  %s\n", k.c_str());
+  std::fputs(kReplUsageTail, out);
+}
+
+int usage_error(const std::string& message) {
+  std::fprintf(stderr, "exodyad repl: %s\n", message.c_str());
+  print_usage(stderr);
+  return kExitUsage;
+}
+
+struct ReplArgs {
+  std::string hw, out, history;
+  bool history_given = false;
+  std::optional<std::uint64_t> seed;
+  double max_step = 0.5;
+};
+
+int parse(int argc, char** argv, ReplArgs& a, bool& help) {
+  enum { kHistory = 1000 };
+  static const option kLong[] = {
+      {"hw", required_argument, nullptr, 'w'},
+      {"out", required_argument, nullptr, 'o'},
+      {"seed", required_argument, nullptr, 's'},
+      {"max-step", required_argument, nullptr, 'm'},
+      {"history", required_argument, nullptr, kHistory},
+      {"help", no_argument, nullptr, 'h'},
+      {nullptr, 0, nullptr, 0},
+  };
+  int c;
+  while ((c = getopt_long(argc, argv, "w:o:s:m:h", kLong, nullptr)) != -1) {
+    switch (c) {
+      case 'w':
+        a.hw = optarg;
+        break;
+      case 'o':
+        a.out = optarg;
+        break;
+      case 's': {
+        std::uint64_t v = 0;
+        if (!parse_u64(optarg, v)) return usage_error("--seed: not a non-negative integer");
+        a.seed = v;
+        break;
+      }
+      case 'm': {
+        const std::optional<double> v = script::parse_number(optarg);
+        if (!v || !(*v > 0) || *v > 10)
+          return usage_error("--max-step: a relative step above 0 and at most 10 (0.5 = 50 %)");
+        a.max_step = *v;
+        break;
+      }
+      case kHistory:
+        a.history = optarg;
+        a.history_given = true;
+        break;
+      case 'h':
+        help = true;
+        return 0;
+      default:
+        print_usage(stderr);
+        return kExitUsage;
+    }
+  }
+  if (optind < argc) return usage_error(std::string("unexpected argument '") + argv[optind] + "'");
+  return 0;
+}
+
+}  // namespace
+
+int run_repl(int argc, char** argv) {
+  ReplArgs a;
+  bool help = false;
+  if (const int status = parse(argc, argv, a, help); status != 0) return status;
+  if (help) {
+    print_usage(stdout);
+    return kExitOk;
+  }
+  install_signal_handlers();  // a Ctrl-C during start-up is not lost (the REPL takes over after)
+
+  std::optional<script::HardwareDescription> hw = load_hw_or_report(a.hw);
+  if (!hw) return kExitInvalid;
+  if (a.seed) {
+    if (!hw->dyad.simulated) return usage_error("--seed needs the simulated dyad");
+    hw->dyad.simulator.seed = *a.seed;
+  }
+  script::EngineHostOptions o;
+  o.clock = engine::ClockKind::kRealTime;
+  o.session.info.protocol_name = "repl";
+  o.session.out_dir = a.out;
+  o.input_fd = STDIN_FILENO;
+  std::unique_ptr<script::EngineHost> host;
+  try {
+    host = std::make_unique<script::EngineHost>(*hw, std::move(o));
+  } catch (const log::LogError& e) {
+    std::fprintf(stderr, "exodyad repl: %s\n", e.what());
+    return kExitFailure;
+  } catch (const std::exception& e) {  // configuration, URDF
+    std::fprintf(stderr, "%s: %s\n", hw->file.c_str(), e.what());
+    return kExitInvalid;
+  }
+  std::cout << "session: " << host->session_dir().string() << "\n"
+            << "hardware: " << (hw->file.empty() ? hw->name : hw->file) << " ("
+            << (hw->dyad.simulated ? "simulated dyad" : "real exos") << ", real time)\n"
+            << std::flush;
+  try {
+    host->start();
+  } catch (const script::HostError& e) {
+    std::fprintf(stderr, "exodyad repl: %s\n", e.what());
+    host->finish();
+    return kExitFailure;
+  }
+  if (interrupted_early()) {
+    host->finish();
+    return kExitInterrupted;
+  }
+  std::cout << "torque enabled, coupling none. 'help' lists the commands, 'quit' ends.\n"
+            << std::flush;
+  {
+    const script::ReplSignals signals;
+    script::ReplOptions ro;
+    ro.max_step = a.max_step;
+    ro.history_file = a.history_given ? a.history : script::default_history_file();
+    ro.input_fd = STDIN_FILENO;
+    script::Repl repl(*host, ro);
+    repl.run();
+  }
+  const bool log_ok = host->finish();
+  std::cout << "session " << (log_ok ? "complete" : "closed, the log failed") << ": "
+            << host->session_dir().string() << "\n";
+  return log_ok ? kExitOk : kExitFailure;
+}
+
+}  // namespace exodyad::cli
