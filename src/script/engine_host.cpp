@@ -280,6 +280,7 @@ void EngineHost::begin_protocol(const ProtocolInfo& info, const SafetyLimits& li
   joints.q_max = limits.position_max;
   const engine::CommandResult r = engine_->tighten_limits(joints, limits.coupling);
   if (!r) throw ScriptError(info.where.empty() ? info.file : info.where, "limits: " + r.reason);
+  protocol_limits_ = limits;
   start();
   log_event(log::EventKind::Info, "protocol '" + info.name + "' (" + info.file + ")");
 }
@@ -289,9 +290,13 @@ void EngineHost::wait_until(double t) {
   while (engine_->now() < t - 1e-9 && !cancelled()) {
     if (stepped) {
       engine_->run_until(std::min(t, engine_->now() + 1.0));
+      if (wait_hook_) wait_hook_(0);
     } else {
-      const double left = t - engine_->now();
-      std::this_thread::sleep_for(std::chrono::duration<double>(std::clamp(left, 0.001, 0.05)));
+      const double left = std::clamp(t - engine_->now(), 0.001, 0.05);
+      if (wait_hook_)
+        wait_hook_(left);
+      else
+        std::this_thread::sleep_for(std::chrono::duration<double>(left));
     }
     show_status(false);
   }
@@ -303,6 +308,7 @@ void EngineHost::begin_trial(const TrialSpec& trial) {
        [&] { return engine_->begin_trial(trial.index, trial.name, trial.coupling); },
        trial.where);
   trial_open_ = true;
+  coupling_target_ = trial.coupling;
   trial_index_ = trial.index;
   trial_name_ = trial.name;
   trial_duration_ = trial.duration;
@@ -313,6 +319,7 @@ void EngineHost::begin_trial(const TrialSpec& trial) {
 void EngineHost::end_trial(TrialEnd how) {
   if (!trial_open_) return;
   trial_open_ = false;
+  coupling_target_ = coupling::CouplingSettings{};
   feedback_->end();
   const engine::CommandResult r = engine_->end_trial();
   if (r.status == engine::CommandStatus::kQueueFull) {
@@ -326,6 +333,18 @@ void EngineHost::end_trial(TrialEnd how) {
     log_event(log::EventKind::Info,
               "trial '" + trial_name_ + "' " + to_string(how));
   show_status(true);
+}
+
+engine::CommandResult EngineHost::set_coupling(const coupling::CouplingSettings& target,
+                                               log::ParamSource source) {
+  engine::CommandResult r;
+  for (int attempt = 0; attempt < 200; ++attempt) {
+    r = engine_->set_coupling(target, source);
+    if (r.status != engine::CommandStatus::kQueueFull) break;
+    tick_or_sleep(engine_->config().period());  // queue full: let the loop catch up
+  }
+  if (r) coupling_target_ = target;
+  return r;
 }
 
 void EngineHost::begin_rest(double duration) {

@@ -28,6 +28,7 @@
 #include <csignal>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <iosfwd>
 #include <memory>
 #include <optional>
@@ -104,6 +105,24 @@ class EngineHost final : public ProtocolHost {
   // An error of the protocol, written into events.csv (an Info event "error: ...").
   void log_error(const std::string& message);
 
+  // ---- the REPL (issue 9), on the script thread ----
+  // Called by wait_until in place of its sleep (real time: with the s it may take) or after
+  // each stretch of ticks (stepped: with 0), so the REPL reads its input while a protocol
+  // waits. Empty: sleep.
+  void set_wait_hook(std::function<void(double seconds)> hook) { wait_hook_ = std::move(hook); }
+  // The coupling target the host last gave the engine: the open trial's, none between trials,
+  // or what set_coupling() set.
+  const coupling::CouplingSettings& coupling_target() const { return coupling_target_; }
+  // A new coupling target from the REPL or the operator (validated by the caller against
+  // effective_limits()); the engine logs each changed value with `source`.
+  engine::CommandResult set_coupling(const coupling::CouplingSettings& target,
+                                     log::ParamSource source);
+  // The limits in force: the protocol's effective ones once begin_protocol() ran, else the
+  // hardware's.
+  const SafetyLimits& effective_limits() const {
+    return protocol_limits_ ? *protocol_limits_ : hw_.limits;
+  }
+
   engine::Engine& engine() { return *engine_; }
   const engine::Engine& engine() const { return *engine_; }
   log::SessionWriter& writer() { return *writer_; }
@@ -154,6 +173,10 @@ class EngineHost final : public ProtocolHost {
   std::string trial_name_;
   std::string failure_;
   std::atomic<int> interrupts_{0};
+  // The REPL's view (issue 9).
+  std::function<void(double)> wait_hook_;
+  coupling::CouplingSettings coupling_target_;
+  std::optional<SafetyLimits> protocol_limits_;
   // Status line (script thread).
   bool status_shown_ = false;
   double last_status_wall_ = -1e9;

@@ -276,6 +276,7 @@ RunResult run_protocol(const fs::path& file, ProtocolHost& host, const RunOption
     session.effective = t.hardware;
     sandbox.owner = &session;
     define_protocol_api(sandbox);
+    if (options.on_sandbox) options.on_sandbox(sandbox);
     Scheduler scheduler(session, result);
     scheduler.run(file);
   } catch (const ScriptError& e) {

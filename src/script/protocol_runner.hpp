@@ -7,6 +7,7 @@
 // Nothing moves before a protocol has passed its checks: run_checked() runs it to completion on
 // a VirtualHost (virtual clock, the host's limits) first and only then on the real host.
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <ostream>
 #include <string>
@@ -31,6 +32,9 @@ struct RunOptions {
   PromptMode prompts = PromptMode::Refuse;
   SandboxOptions sandbox;     // its `interrupted` is replaced by the host's cancelled()
   double poll_period = 0.01;  // s between checks of wait_cycles()
+  // Called once the protocol's sandbox exists, before its chunk runs (the REPL of `exodyad run
+  // --repl` shares it: issue 9). The sandbox ends when run_protocol() returns.
+  std::function<void(Sandbox&)> on_sandbox;
 };
 
 struct TimelineEntry {

@@ -91,10 +91,16 @@ bool ReplSignals::terminate_requested() { return g_terminate.load(); }
 // ---- the session
 // ---------------------------------------------------------------------------------
 
-Repl::Repl(EngineHost& host, ReplOptions options)
-    : host_(host), options_(std::move(options)), limits_(host.hardware_limits()) {
-  lua_ = std::make_unique<Lua>(*this, host, options_);
+Repl::Repl(EngineHost& host, ReplOptions options) : host_(host), options_(std::move(options)) {
+  lua_ = std::make_unique<Lua>(*this, host);
 }
+
+Repl::Repl(EngineHost& host, Sandbox& protocol_sandbox, ReplOptions options)
+    : host_(host), options_(std::move(options)) {
+  lua_ = std::make_unique<Lua>(*this, protocol_sandbox);
+}
+
+const coupling::CouplingSettings& Repl::target() const { return host_.coupling_target(); }
 
 Repl::~Repl() = default;
 
@@ -250,10 +256,11 @@ void Repl::show_state() {
   out() << std::flush;
 }
 
-std::string Repl::coupling_summary() const { return describe_coupling(target_); }
+std::string Repl::coupling_summary() const { return describe_coupling(target()); }
 
 void Repl::show_coupling() {
-  const auto& l = limits_.coupling;
+  const auto& l = host_.effective_limits().coupling;
+  const coupling::CouplingSettings& current = target();
   const engine::Snapshot s = host_.engine().snapshot();
   out() << "target: " << coupling_summary() << "\n"
         << "state: "
@@ -267,9 +274,9 @@ void Repl::show_coupling() {
         << " Nms/rad, |neutral| <= " << fixed(l.joint_q0_max * kRad2Deg, 0)
         << " deg; task K <= " << fixed(l.task_k_max, 0) << " N/m, C <= " << fixed(l.task_c_max, 0)
         << " Ns/m; steps <= " << fixed(options_.max_step * 100, 0) << " % per change\n"
-        << "ramps: K " << fixed(target_.ramp.joint_k, 0) << " Nm/rad per s, C "
-        << fixed(target_.ramp.joint_c, 0) << " Nms/rad per s, task K "
-        << fixed(target_.ramp.task_k, 0) << " N/m per s\n"
+        << "ramps: K " << fixed(current.ramp.joint_k, 0) << " Nm/rad per s, C "
+        << fixed(current.ramp.joint_c, 0) << " Nms/rad per s, task K "
+        << fixed(current.ramp.task_k, 0) << " N/m per s\n"
         << std::flush;
 }
 
@@ -279,14 +286,8 @@ void Repl::refusal(const std::string& what, const std::string& reason, bool show
 }
 
 std::string Repl::apply(const coupling::CouplingSettings& target, const std::string& shown) {
-  engine::CommandResult r;
-  for (int attempt = 0; attempt < 200; ++attempt) {
-    r = host_.engine().set_coupling(target, log::ParamSource::Repl);
-    if (r.status != engine::CommandStatus::kQueueFull) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));  // the loop catches up
-  }
+  const engine::CommandResult r = host_.set_coupling(target, log::ParamSource::Repl);
   if (!r) return r.reason.empty() ? "the engine does not take commands (queue full)" : r.reason;
-  target_ = target;
   (void)host_.engine().log_event(log::EventKind::Info, "repl: " + shown);
   return "";
 }
@@ -295,14 +296,14 @@ std::string Repl::set_text(const std::string& key, const std::string& value, boo
   const std::string what = "set " + key + " " + value;
   try {
     const ParamKey k = parse_param_key(key);
-    const ChangeRules rules{limits_, host_.hardware_limits(), options_.max_step};
+    const ChangeRules rules{host_.effective_limits(), host_.hardware_limits(), options_.max_step};
     ParamChange change;
     if (k.quantity == ParamQuantity::kDirection) {
-      change = plan_direction(target_, value, rules);
+      change = plan_direction(target(), value, rules);
     } else {
       const std::optional<double> v = parse_number(value);
       if (!v) throw ScriptError("", key + ": '" + value + "' is not a number");
-      change = plan_change(target_, k, *v, rules);
+      change = plan_change(target(), k, *v, rules);
     }
     if (change.no_change) {
       out() << change.shown << "\n" << std::flush;
@@ -328,14 +329,15 @@ void Repl::set_value(const std::string& key, double number, const std::string* w
 }
 
 void Repl::off() {
-  if (target_.space == coupling::Space::None) {
+  const coupling::CouplingSettings current = target();
+  if (current.space == coupling::Space::None) {
     out() << "the coupling is already none\n" << std::flush;
     return;
   }
   coupling::CouplingSettings none;
-  none.ramp = target_.ramp;
-  const std::string shown = "off: " + describe_coupling(target_) + " -> none (ramp " +
-                            fixed(ramp_time(target_, none), 1) + " s)";
+  none.ramp = current.ramp;
+  const std::string shown = "off: " + describe_coupling(current) + " -> none (ramp " +
+                            fixed(ramp_time(current, none), 1) + " s)";
   if (const std::string why = apply(none, shown); !why.empty()) return refusal("off", why, true);
   out() << shown << "\n" << std::flush;
 }

@@ -49,6 +49,9 @@ class Repl {
   // The REPL with its own sandbox (root: the working directory) and the protocol API over
   // `host` (exodyad repl). The host must be started; limits: the hardware's.
   Repl(EngineHost& host, ReplOptions options);
+  // The REPL on a running protocol's sandbox (exodyad run --repl): the protocol API is the
+  // protocol's own; the limits are the protocol's effective ones. The sandbox must outlive it.
+  Repl(EngineHost& host, Sandbox& protocol_sandbox, ReplOptions options);
   ~Repl();
   Repl(const Repl&) = delete;
   Repl& operator=(const Repl&) = delete;
@@ -63,8 +66,8 @@ class Repl {
   void feed(const std::string& line);
   bool quit_requested() const { return quit_; }
 
-  // The coupling target the REPL knows (what it last set, none at first).
-  const coupling::CouplingSettings& target() const { return target_; }
+  // The coupling target in force (EngineHost::coupling_target(): the trial's or the REPL's).
+  const coupling::CouplingSettings& target() const;
 
   // ---- what the vocabulary and the Lua functions do (repl.cpp) ----
   void show_help();
@@ -93,8 +96,6 @@ class Repl {
 
   EngineHost& host_;
   ReplOptions options_;
-  SafetyLimits limits_;
-  coupling::CouplingSettings target_;
   std::unique_ptr<Lua> lua_;
   std::unique_ptr<LineReader> reader_;
   std::string pending_;  // an unfinished chunk (continuation lines)

@@ -241,7 +241,7 @@ std::string format_values(lua_State* L, int first) {
   return out;
 }
 
-Repl::Lua::Lua(Repl& r, EngineHost& host, const ReplOptions& /*options*/) : repl(r) {
+Repl::Lua::Lua(Repl& r, EngineHost& host) : repl(r) {
   SandboxOptions so;
   so.print = [&r](std::string_view text) { r.out() << text << "\n" << std::flush; };
   so.interrupted = [] { return ReplSignals::interrupt_pending(); };
@@ -250,17 +250,25 @@ Repl::Lua::Lua(Repl& r, EngineHost& host, const ReplOptions& /*options*/) : repl
   timeline.hardware = host.hardware_limits();
   timeline.limits = timeline.hardware;
   timeline.protocol.name = "repl";
-  sandbox = std::make_unique<Sandbox>(".", so);
-  session = std::make_unique<ProtocolSession>(*sandbox, host, run_options, timeline);
-  session->hardware = timeline.hardware;
-  session->effective = timeline.limits;
+  own_sandbox = std::make_unique<Sandbox>(".", so);
+  sandbox = own_sandbox.get();
+  own_session = std::make_unique<ProtocolSession>(*sandbox, host, run_options, timeline);
+  own_session->hardware = timeline.hardware;
+  own_session->effective = timeline.limits;
   // The host is started by the REPL itself: the protocol API must not begin a protocol (its
   // limits cannot change while the loop thread runs).
-  session->started = true;
-  session->declared = true;
-  sandbox->owner = session.get();
+  own_session->started = true;
+  own_session->declared = true;
+  sandbox->owner = own_session.get();
   define_protocol_api(*sandbox);
+  define_environment();
+}
 
+Repl::Lua::Lua(Repl& r, Sandbox& protocol_sandbox) : repl(r), sandbox(&protocol_sandbox) {
+  define_environment();
+}
+
+void Repl::Lua::define_environment() {
   lua_State* L = sandbox->state();
   lua_pushlightuserdata(L, &repl);
   lua_rawsetp(L, LUA_REGISTRYINDEX, &kReplKey);

@@ -14,7 +14,10 @@
 namespace exodyad::script {
 
 struct Repl::Lua {
-  Lua(Repl& repl, EngineHost& host, const ReplOptions& options);
+  // Its own sandbox and the protocol API over `host` (exodyad repl).
+  Lua(Repl& repl, EngineHost& host);
+  // On a running protocol's sandbox (exodyad run --repl): only the environment is added.
+  Lua(Repl& repl, Sandbox& protocol_sandbox);
   ~Lua();
 
   enum class Outcome : std::uint8_t { kDone, kIncomplete };
@@ -24,11 +27,14 @@ struct Repl::Lua {
   // Every name the environment resolves (for completion and the did-you-mean).
   std::vector<std::string> names() const;
 
+  void define_environment();
+
   Repl& repl;
   RunOptions run_options;
   Timeline timeline;
-  std::unique_ptr<Sandbox> sandbox;
-  std::unique_ptr<ProtocolSession> session;
+  std::unique_ptr<Sandbox> own_sandbox;  // exodyad repl only
+  std::unique_ptr<ProtocolSession> own_session;
+  Sandbox* sandbox = nullptr;
   int env_ref = -2;  // LUA_NOREF
 };
 
