@@ -9,8 +9,10 @@
 #include <cstdio>
 #include <iostream>
 #include <string>
+#include <thread>
 
 #include "cli/command.hpp"
+#include "cli/repl_during_run.hpp"
 #include "cli/run_support.hpp"
 #include "script/repl.hpp"
 #include "script/repl_commands.hpp"
@@ -196,6 +198,49 @@ int run_repl(int argc, char** argv) {
   std::cout << "session " << (log_ok ? "complete" : "closed, the log failed") << ": "
             << host->session_dir().string() << "\n";
   return log_ok ? kExitOk : kExitFailure;
+}
+
+// ---- exodyad run --repl ---------------------------------------------------------------------
+
+ReplDuringRun::ReplDuringRun(script::EngineHost& host, script::RunOptions& run_options,
+                             double max_step)
+    : host_(host), max_step_(max_step) {
+  run_options.on_sandbox = [this](script::Sandbox& sandbox) {
+    script::ReplOptions ro;
+    ro.max_step = max_step_;
+    ro.history_file = script::default_history_file();
+    ro.input_fd = STDIN_FILENO;
+    signals_ = std::make_unique<script::ReplSignals>();  // over the run's own handlers
+    repl_ = std::make_unique<script::Repl>(host_, sandbox, ro);
+    host_.set_wait_hook([this](double seconds) { wait(seconds); });
+    std::cout << "repl: 'help' lists the commands; 'quit' ends the run (ramped out)\n"
+              << std::flush;
+  };
+}
+
+ReplDuringRun::~ReplDuringRun() {
+  host_.set_wait_hook(nullptr);
+  repl_.reset();
+  signals_.reset();
+}
+
+void ReplDuringRun::wait(double seconds) {
+  if (!ended_ && repl_ && !repl_->step(seconds)) {
+    ended_ = true;
+    host_.interrupt(false);  // as a first Ctrl-C: the trial ramps out, the run ends
+  } else if (ended_ && seconds > 0) {
+    std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
+  }
+}
+
+std::string ReplDuringRun::refusal(const script::RunResult& dry_run, bool yes) {
+  if (yes) return "";
+  int prompts = 0;
+  for (const script::TimelineEntry& e : dry_run.timeline.entries)
+    prompts += e.kind == script::TimelineEntry::Kind::Prompt ? 1 : 0;
+  if (prompts == 0) return "";
+  return "--repl: the protocol asks " + std::to_string(prompts) +
+         " prompt(s) and the REPL owns the terminal; add --yes to answer them automatically";
 }
 
 }  // namespace exodyad::cli
