@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "cli/command.hpp"
+#include "cli/repl_during_run.hpp"
 #include "cli/run_support.hpp"
 #include "display/reference_trajectory.hpp"
 #include "model/model.hpp"
@@ -23,7 +24,7 @@ namespace {
 constexpr const char* kRunUsage =
     "usage: exodyad run PROTOCOL [--hw FILE] [--fast] [--yes] [--out DIR] [--seed N]\n"
     "                   [--display-port N] [--display-bind ADDR] [--display-allow CIDR]\n"
-    "                   [--no-display] [--quiet]\n"
+    "                   [--no-display] [--quiet] [--repl]\n"
     "\n"
     "Run a protocol on the dyad: first its checks on a virtual clock (as 'exodyad\n"
     "check'; nothing moves before they pass), then the session folder, the engine's\n"
@@ -49,6 +50,10 @@ constexpr const char* kRunUsage =
     "      --display-allow CIDR remote clients allowed besides loopback (repeatable)\n"
     "      --no-display         serve no page (a simulated user still sees the path)\n"
     "  -q, --quiet              no status line\n"
+    "      --repl               the interactive Lua prompt of 'exodyad repl' while the\n"
+    "                           protocol runs (same commands; no status line; quit\n"
+    "                           ends the run as Ctrl-C does; needs --yes if the\n"
+    "                           protocol has prompts)\n"
     "  -h, --help               show this help and exit\n"
     "\n"
     "exit status: 0 completed; 1 environment or hardware failure (start-up, a bus, the\n"
@@ -64,13 +69,14 @@ int usage_error(const std::string& message) {
 struct RunArgs {
   std::string protocol, hw, out;
   bool fast = false, yes = false, quiet = false, no_display = false;
+  bool repl = false;  // --repl (issue 9)
   std::optional<std::uint64_t> seed;
   display::DisplayOptions display;
 };
 
 // 0 = parsed; otherwise the exit status.
 int parse(int argc, char** argv, RunArgs& a, bool& help) {
-  enum { kPort = 1000, kBind, kAllow, kNoDisplay };
+  enum { kPort = 1000, kBind, kAllow, kNoDisplay, kRepl };
   static const option kLong[] = {
       {"hw", required_argument, nullptr, 'w'},
       {"fast", no_argument, nullptr, 'f'},
@@ -81,6 +87,7 @@ int parse(int argc, char** argv, RunArgs& a, bool& help) {
       {"display-bind", required_argument, nullptr, kBind},
       {"display-allow", required_argument, nullptr, kAllow},
       {"no-display", no_argument, nullptr, kNoDisplay},
+      {"repl", no_argument, nullptr, kRepl},
       {"quiet", no_argument, nullptr, 'q'},
       {"help", no_argument, nullptr, 'h'},
       {nullptr, 0, nullptr, 0},
@@ -120,6 +127,9 @@ int parse(int argc, char** argv, RunArgs& a, bool& help) {
         break;
       case kNoDisplay:
         a.no_display = true;
+        break;
+      case kRepl:
+        a.repl = true;
         break;
       case 'q':
         a.quiet = true;
@@ -183,6 +193,9 @@ int run_run(int argc, char** argv) {
     std::fprintf(stderr, "%s\n", dry.error.empty() ? "cancelled" : dry.error.c_str());
     return kExitInvalid;
   }
+  if (a.repl)
+    if (const std::string why = ReplDuringRun::refusal(dry, a.yes); !why.empty())
+      return usage_error(why);
   if (interrupted_early()) return kExitInterrupted;
   bool feedback = false;
   for (const script::TrialSpec& t : dry.timeline.trials) feedback = feedback || t.feedback;
@@ -197,6 +210,7 @@ int run_run(int argc, char** argv) {
   o.status = a.quiet                    ? script::EngineHostOptions::Status::kNone
              : isatty(STDOUT_FILENO) == 1 ? script::EngineHostOptions::Status::kTerminal
                                           : script::EngineHostOptions::Status::kLines;
+  if (a.repl) o.status = script::EngineHostOptions::Status::kNone;  // the prompt's line
   o.planned_trials = static_cast<int>(dry.timeline.trials.size());
   o.serve_display = feedback && !a.no_display;
   o.display = a.display;
@@ -228,7 +242,10 @@ int run_run(int argc, char** argv) {
     ro.sandbox.print = [h](std::string_view text) {
       std::printf("[%8.1f s] %.*s\n", h->now(), static_cast<int>(text.size()), text.data());
     };
+    std::unique_ptr<ReplDuringRun> repl;
+    if (a.repl) repl = std::make_unique<ReplDuringRun>(*host, ro, 0.5);
     r = script::run_protocol(a.protocol, *host, ro);
+    repl.reset();  // the protocol's sandbox is gone
     if (r.status == script::RunStatus::Error && host->failure().empty()) host->log_error(r.error);
     host->finish();
   }
