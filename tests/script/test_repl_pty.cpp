@@ -58,13 +58,19 @@ std::vector<std::map<std::string, std::string>> read_csv(const std::filesystem::
 // The REPL on a pseudo-terminal.
 class ReplOnPty {
  public:
-  ReplOnPty(const std::filesystem::path& out_dir, const std::filesystem::path& history) {
+  // exodyad repl, or exodyad run PROTOCOL --repl when `protocol` is given.
+  ReplOnPty(const std::filesystem::path& out_dir, const std::filesystem::path& history,
+            const std::filesystem::path& protocol = {}) {
     const std::string binary = std::string(EXODYAD_BINARY_DIR) + "/src/cli/exodyad";
     pid_ = forkpty(&master_, nullptr, nullptr, nullptr);
     if (pid_ == 0) {
       setenv("EXODYAD_HISTORY", history.c_str(), 1);
-      execl(binary.c_str(), "exodyad", "repl", "--out", out_dir.c_str(), "--seed", "7",
-            static_cast<char*>(nullptr));
+      if (protocol.empty())
+        execl(binary.c_str(), "exodyad", "repl", "--out", out_dir.c_str(), "--seed", "7",
+              static_cast<char*>(nullptr));
+      else
+        execl(binary.c_str(), "exodyad", "run", protocol.c_str(), "--repl", "--out",
+              out_dir.c_str(), static_cast<char*>(nullptr));
       _exit(127);
     }
   }
@@ -100,6 +106,17 @@ class ReplOnPty {
   std::string type(const std::string& line, const std::string& prompt = "\n> ") {
     send(line + "\r");
     return read_until(prompt);
+  }
+  // Types `line` again (polling every 20 ms) until its output contains `needle`; the last output.
+  std::string type_until(const std::string& line, const std::string& needle, double timeout = 30) {
+    const auto end = Clock::now() + std::chrono::duration<double>(timeout);
+    std::string out;
+    while (Clock::now() < end) {
+      out = type(line);
+      if (out.find(needle) != std::string::npos) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));  // poll, not a timing
+    }
+    return out;
   }
   void send(const std::string& bytes) {
     ASSERT_EQ(write(master_, bytes.data(), bytes.size()), static_cast<ssize_t>(bytes.size()));
@@ -250,6 +267,40 @@ TEST(ReplOnTerminal, ChangeReadStateRefuseMultiLineExpressionAndQuit) {
 
   // The history file holds what was typed.
   EXPECT_NE(slurp(history).find("hip.K"), std::string::npos);
+}
+
+// exodyad run --repl: the same prompt while a protocol's trial runs, the protocol's limits, the
+// trial's coupling as the starting point; quit ends the run as a first Ctrl-C does.
+TEST(ReplDuringRun, ChangesTheRunningTrialWithinTheProtocolsLimits) {
+  exodyad::script::test::enter_source_dir();
+  exodyad::script::test::TempDir dir;
+  const std::filesystem::path protocol = dir.path() / "p.lua";
+  std::ofstream(protocol) << "protocol{ name = 'repl_run', limits = { coupling = { joint_K_max = "
+                             "60 } } }\n"
+                             "trial{ name = 'walk', duration = 60, coupling = joint{ hip = { K = "
+                             "20 } } }\n";
+  const std::filesystem::path session = dir.path() / "session";
+  ReplOnPty repl(session, dir.path() / "history", protocol);
+  ASSERT_TRUE(repl.started());
+  repl.read_until("\n> ", 60);
+  const std::string coupling = repl.type("coupling");
+  EXPECT_NE(coupling.find("target: joint, bidirectional, K hip 20, knee 0 Nm/rad"),
+            std::string::npos)
+      << coupling;
+  EXPECT_NE(coupling.find("joint K <= 60 Nm/rad"), std::string::npos) << coupling;
+  const std::string refused = repl.type("set hip.K 70");
+  EXPECT_NE(refused.find("above the protocol's limit 60 Nm/rad"), std::string::npos) << refused;
+  EXPECT_NE(repl.type("set hip.K 25").find("hip.K 20 -> 25 Nm/rad (ramp 0.1 s)"),
+            std::string::npos);
+  const std::string state = repl.type_until("state", "trial 1 'walk'");
+  EXPECT_NE(state.find("trial 1 'walk'"), std::string::npos) << state;
+  repl.send("quit\r");
+  std::string rest;
+  EXPECT_EQ(repl.wait_exit(rest), 130) << rest;  // interrupted by the operator, ramped out
+  const std::string events = slurp(session / "events.csv");
+  EXPECT_NE(events.find(",1,,param_change,repl,coupling.joint.k.hip_l,20,25,"), std::string::npos)
+      << events;
+  EXPECT_NE(events.find("trial_end,,,,,walk"), std::string::npos) << events;
 }
 
 // Input that is not a terminal (a pipe): the same REPL, prompts printed, end of input ends the
