@@ -218,6 +218,14 @@ TEST(ReplOnTerminal, ChangeReadStateRefuseMultiLineExpressionAndQuit) {
   repl.read_until("\n> ");
   EXPECT_NE(repl.type("f").find("undefined name 'f'"), std::string::npos);
 
+  // Ctrl-C while a command runs stops that command (the sandbox's hook), not the session.
+  repl.send("print('busy') local n = 0 for i = 1, 5000000 do n = n + #tostring(state()) end\r");
+  repl.read_until("busy\r\n");
+  repl.send("\x03");
+  const std::string stopped = repl.read_until("\n> ");
+  EXPECT_NE(stopped.find("interrupted (Ctrl-C)"), std::string::npos) << stopped;
+  EXPECT_NE(repl.type("1 + 1").find("\n2"), std::string::npos);
+
   repl.send("quit\r");
   std::string rest;
   EXPECT_EQ(repl.wait_exit(rest), 0) << rest;
@@ -310,18 +318,24 @@ TEST(ReplOnPipe, EndOfInputClosesTheSession) {
   exodyad::script::test::TempDir dir;
   const std::filesystem::path session = dir.path() / "session";
   const std::string cmd =
-      "printf 'set K 20\\nnow() > 0\\n' | EXODYAD_HISTORY= " + std::string(EXODYAD_BINARY_DIR) +
-      "/src/cli/exodyad repl --out " + session.string() + " > " + (dir.path() / "out").string() +
-      " 2>&1";
+      "printf 'set K 20\\nnow() > 0\\nkeys\\nmark walking well\\noff\\n' | EXODYAD_HISTORY= " +
+      std::string(EXODYAD_BINARY_DIR) + "/src/cli/exodyad repl --out " + session.string() + " > " +
+      (dir.path() / "out").string() + " 2>&1";
   const int raw = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(raw));
   const std::string out = slurp(dir.path() / "out");
   EXPECT_EQ(WEXITSTATUS(raw), 0) << out;
   EXPECT_NE(out.find("K 0 -> 20 Nm/rad (ramp 0.4 s)"), std::string::npos) << out;
   EXPECT_NE(out.find("> true"), std::string::npos) << out;
+  EXPECT_NE(out.find("neutral_cm.x"), std::string::npos) << out;  // keys
+  EXPECT_NE(out.find("off: joint, bidirectional, K 20 Nm/rad, C 0 Nms/rad -> none (ramp 0.4 s)"),
+            std::string::npos)
+      << out;
   EXPECT_NE(out.find("session complete"), std::string::npos) << out;
-  EXPECT_NE(slurp(session / "events.csv").find("param_change,repl,coupling.joint.k.knee_r,0,20"),
-            std::string::npos);
+  const std::string events = slurp(session / "events.csv");
+  EXPECT_NE(events.find("param_change,repl,coupling.joint.k.knee_r,0,20"), std::string::npos);
+  EXPECT_NE(events.find("param_change,repl,coupling.joint.k.knee_r,20,0"), std::string::npos);
+  EXPECT_NE(events.find("mark,,,,,walking well"), std::string::npos);
 }
 
 TEST(ReplHelp, ListsTheVocabularyAndTheKeys) {
