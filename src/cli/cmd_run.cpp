@@ -29,8 +29,9 @@ constexpr const char* kRunUsage =
     "Run a protocol on the dyad: first its checks on a virtual clock (as 'exodyad\n"
     "check'; nothing moves before they pass), then the session folder, the engine's\n"
     "start-up (bus load, nodes, strain-gauge zeroing), torque enabled, the protocol's\n"
-    "trials with a live status line, and the session closed. Prints where the session\n"
-    "folder is ('exodyad report DIR' analyses it).\n"
+    "trials with a live status line on a terminal (trial, time left, gait state, K,\n"
+    "interaction torque RMS, faults), and the session closed. Prints where the\n"
+    "session folder is ('exodyad report DIR' analyses it).\n"
     "\n"
     "Ctrl-C (or SIGTERM) ramps the coupling down to transparency, ends the trial and\n"
     "the run cleanly; a second Ctrl-C stops both exoskeletons at once (safe stop).\n"
@@ -49,7 +50,7 @@ constexpr const char* kRunUsage =
     "      --display-bind ADDR  IPv4 address it listens on (default 127.0.0.1)\n"
     "      --display-allow CIDR remote clients allowed besides loopback (repeatable)\n"
     "      --no-display         serve no page (a simulated user still sees the path)\n"
-    "  -q, --quiet              no status line\n"
+    "  -q, --quiet              no status line (there is one on a terminal only)\n"
     "      --repl               the interactive Lua prompt of 'exodyad repl' while the\n"
     "                           protocol runs (same commands; no status line; quit\n"
     "                           ends the run as Ctrl-C does; needs --yes if the\n"
@@ -207,9 +208,9 @@ int run_run(int argc, char** argv) {
   o.session.info.protocol_path = dry.timeline.protocol.file;
   o.session.out_dir = a.out;
   o.input_fd = STDIN_FILENO;
-  o.status = a.quiet                    ? script::EngineHostOptions::Status::kNone
-             : isatty(STDOUT_FILENO) == 1 ? script::EngineHostOptions::Status::kTerminal
-                                          : script::EngineHostOptions::Status::kLines;
+  // The live status line on a terminal only: a log or a pipe gets the events, not 5 lines a s.
+  o.status = !a.quiet && isatty(STDOUT_FILENO) == 1 ? script::EngineHostOptions::Status::kTerminal
+                                                    : script::EngineHostOptions::Status::kNone;
   if (a.repl) o.status = script::EngineHostOptions::Status::kNone;  // the prompt's line
   o.planned_trials = static_cast<int>(dry.timeline.trials.size());
   o.serve_display = feedback && !a.no_display;

@@ -5,10 +5,11 @@
 // a light scan of the source (comments, strings and long brackets skipped) follows the nesting
 // of the table constructors and records every `key =` with its chain of enclosing keys.
 //
-// The constructor after the chunk's (last) `return` is the root. A key whose path is not found there (the table was
-// built in a local, `A = common`) is looked for by the longest tail of its path that names
-// exactly one place in the file; none or several: line 0 (the message then names the file and
-// the key path alone). Good enough for descriptions written as tables, never a Lua parser.
+// The constructor after the chunk's (last) `return` is the root. A key whose path is not found
+// there (the table was built in a local, `A = common`, or returned by a local function) is looked
+// for by the longest tail of its path that names exactly one place in the file; none or several:
+// line 0 (the message then names the file and the key path alone). Good enough for descriptions
+// written as tables, never a Lua parser.
 #include <string>
 #include <vector>
 

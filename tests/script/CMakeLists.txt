@@ -13,6 +13,12 @@ exodyad_add_test(test_script_host SOURCES test_engine_host.cpp LIBS exodyad::scr
 exodyad_add_test(test_script_cli SOURCES test_check_cli.cpp LIBS exodyad::script)
 add_dependencies(test_script_cli exodyad)
 
+# `exodyad run`, the built binary: the paper's session (shortened) on the stepped clock, bad input,
+# Ctrl-C of a real-time run.
+exodyad_add_test(test_script_run_cli SOURCES test_run_cli.cpp LIBS exodyad::script
+  LABELS integration)
+add_dependencies(test_script_run_cli exodyad)
+
 exodyad_add_test(test_script_users SOURCES test_user_profiles.cpp LIBS exodyad::script)
 
 # The REPL (issue 9): vocabulary, keys and change rules, printing (unit); the built binary on a

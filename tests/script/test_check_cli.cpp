@@ -63,7 +63,7 @@ TEST(CheckCli, TheSessionNeedsYesWithoutATerminal) {
   EXPECT_EQ(no.out, "");
   EXPECT_EQ(no.err.rfind("protocols/icorr2023.lua:27: prompt(\"Next: no connection.", 0), 0u)
       << no.err;
-  const CliRun yes = check("--yes --no-sim protocols/icorr2023.lua");  // the run: tests/integration
+  const CliRun yes = check("--yes --no-sim protocols/icorr2023.lua");  // the run: test_run_cli
   EXPECT_EQ(yes.status, 0) << yes.err;
   EXPECT_NE(yes.out.find("end at 808.8 s (13 min 29 s): 7 trials, 6 rests, 7 prompts\n"),
             std::string::npos)

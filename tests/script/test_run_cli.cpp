@@ -1,0 +1,262 @@
+// `exodyad run` (issue 8), running the built binary: the paper's session (shortened) into a
+// complete session folder on the stepped clock, bad input that exits 3 before anything exists or
+// moves, and Ctrl-C of a real-time run.
+#include <gtest/gtest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "log/csv.hpp"
+#include "log/event.hpp"
+#include "log/session_info.hpp"
+#include "script_test_support.hpp"
+#include "session_test_support.hpp"
+
+extern char** environ;
+
+namespace exodyad::script {
+namespace {
+
+namespace fs = std::filesystem;
+using test::TempDir;
+
+std::string slurp(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+const std::string kExodyad = std::string(EXODYAD_BINARY_DIR) + "/src/cli/exodyad";
+
+// The binary with `args`, stdin /dev/null, stdout and stderr into files of `dir`.
+class Child {
+ public:
+  Child(const TempDir& dir, std::vector<std::string> args)
+      : out_(dir.path() / "stdout"), err_(dir.path() / "stderr") {
+    args.insert(args.begin(), kExodyad);
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
+    posix_spawn_file_actions_addopen(&fa, 1, out_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&fa, 2, err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    EXPECT_EQ(posix_spawn(&pid_, kExodyad.c_str(), &fa, nullptr, argv.data(), environ), 0);
+    posix_spawn_file_actions_destroy(&fa);
+  }
+  ~Child() {
+    if (pid_ > 0 && status_ < 0) {
+      ::kill(pid_, SIGKILL);
+      wait();
+    }
+  }
+  int wait() {
+    int raw = 0;
+    if (status_ < 0 && ::waitpid(pid_, &raw, 0) == pid_)
+      status_ = WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw);
+    return status_;
+  }
+  void signal(int sig) const { ::kill(pid_, sig); }
+  std::string out() const { return slurp(out_); }
+  std::string err() const { return slurp(err_); }
+
+ private:
+  fs::path out_, err_;
+  pid_t pid_ = -1;
+  int status_ = -1;
+};
+
+using test::of_kind;
+using test::read_events;
+using test::read_trial;
+using test::TrialCsv;
+
+// protocols/ copied with every trial 2 s long and every rest 1 s: the paper's session in its
+// order, with its prompts, wait_cycles and includes, in a few seconds of engine time.
+fs::path shortened_session(const TempDir& dir) {
+  const fs::path root = dir.path() / "protocols";
+  fs::copy(fs::path(EXODYAD_SOURCE_DIR) / "protocols", root, fs::copy_options::recursive);
+  const std::regex duration(R"(duration = \d+)"), rest(R"(rest\(\d+\))");
+  for (const auto& entry : fs::recursive_directory_iterator(root)) {
+    if (entry.path().extension() != ".lua") continue;
+    std::string text = slurp(entry.path());
+    text = std::regex_replace(text, duration, "duration = 2");
+    text = std::regex_replace(text, rest, "rest(1)");
+    std::ofstream(entry.path()) << text;
+  }
+  return root / "icorr2023.lua";
+}
+
+TEST(RunCli, ThePapersSessionMakesACompleteSessionFolder) {
+  test::enter_source_dir();
+  TempDir dir;
+  const fs::path protocol = shortened_session(dir);
+  const fs::path session = dir.path() / "session";
+  Child run(dir, {"run", protocol.string(), "--fast", "--yes", "--no-display", "--out",
+                  session.string()});
+  ASSERT_EQ(run.wait(), 0) << run.err();
+  EXPECT_NE(run.out().find("session complete: " + session.string()), std::string::npos)
+      << run.out();
+
+  // The conditions in the paper's order, each with its coupling (session.json) and its rows.
+  struct Want {
+    const char* name;
+    double k;   // joint K, Nm/rad
+    double ky;  // task K_y, N/m
+  };
+  const Want want[] = {{"nc", 0, 0},          {"soft", 30, 0},
+                       {"hard", 70, 0},       {"hard_hip30", 70, 0},
+                       {"hard_knee20", 70, 0}, {"unidirectional", 100, 0},
+                       {"task_unidirectional", 0, 250}};
+  const log::SessionFile s = log::read_session_json(session / "session.json");
+  EXPECT_TRUE(s.end.closed);
+  EXPECT_EQ(s.end.rows_dropped, 0u);
+  EXPECT_EQ(s.info.protocol_name, "icorr2023");
+  ASSERT_EQ(s.trials.size(), std::size(want));
+  const std::vector<log::Event> ev = read_events(session);
+  const auto starts = of_kind(ev, log::EventKind::TrialStart);
+  const auto ends = of_kind(ev, log::EventKind::TrialEnd);
+  ASSERT_EQ(starts.size(), std::size(want));
+  ASSERT_EQ(ends.size(), std::size(want));
+  for (std::size_t i = 0; i < std::size(want); ++i) {
+    const log::TrialRecord& t = s.trials[i];
+    EXPECT_EQ(t.info.name, want[i].name);
+    EXPECT_STREQ(starts[i]->text, want[i].name);
+    EXPECT_EQ(t.info.coupling.gains.k[0], want[i].k) << want[i].name;
+    EXPECT_EQ(t.info.coupling.gains.task_k[1], want[i].ky) << want[i].name;
+    EXPECT_DOUBLE_EQ(t.info.planned_duration, 2.0);
+    // One row per tick per exo from the trial's start to its end (ramp out included), A then B.
+    const TrialCsv csv = read_trial(session / t.file);
+    ASSERT_EQ(csv.rows.size(), static_cast<std::size_t>(2 * (ends[i]->tick - starts[i]->tick + 1)))
+        << want[i].name;
+    EXPECT_EQ(csv.rows.size(), t.rows) << want[i].name;
+    EXPECT_EQ(csv.rows.back()[csv.column("exo")], "B");
+    EXPECT_EQ(csv.number(csv.rows.size() - 1, "coupling_k_hip_l"), 0.0)
+        << want[i].name << ": ramped out";
+  }
+  // Prompts answered (--yes), rests in between, the closing mark.
+  EXPECT_EQ(of_kind(ev, log::EventKind::Prompt).size(), 7u);
+  EXPECT_EQ(of_kind(ev, log::EventKind::Answer).size(), 7u);
+  EXPECT_EQ(of_kind(ev, log::EventKind::Rest).size(), 6u);
+  ASSERT_EQ(of_kind(ev, log::EventKind::Mark).size(), 1u);
+  EXPECT_STREQ(of_kind(ev, log::EventKind::Mark)[0]->text, "session complete");
+  EXPECT_TRUE(of_kind(ev, log::EventKind::Fault).empty());
+}
+
+TEST(RunCli, AnInvalidProtocolExitsThreeAndWritesNoSessionFolder) {
+  test::enter_source_dir();
+  TempDir dir;
+  const fs::path session = dir.path() / "session";
+  Child run(dir, {"run", "tests/script/bad/k_beyond_limit.lua", "--fast", "--yes", "--out",
+                  session.string()});
+  EXPECT_EQ(run.wait(), 3);
+  EXPECT_EQ(run.err().rfind("tests/script/bad/k_beyond_limit.lua:2: trial 'soft': coupling.hip.K:",
+                            0),
+            0u)
+      << run.err();
+  EXPECT_FALSE(fs::exists(session));
+  EXPECT_EQ(run.out(), "");
+}
+
+TEST(RunCli, AnInvalidHardwareDescriptionExitsThreeBeforeAnythingExists) {
+  test::enter_source_dir();
+  TempDir dir;
+  const fs::path session = dir.path() / "session";
+  // Real exos (nothing may touch can0 when the description is wrong): a typo on line 3.
+  const fs::path hw = dir.write("lab.lua",
+                                "return {\n  A = { can_interface = 'can0', imu_interface = 'can1' },\n"
+                                "  B = { can_interface = 'can2', imu_interface = 'can3', bitrat = 1 },\n"
+                                "}\n");
+  Child run(dir, {"run", "protocols/conditions/soft.lua", "--yes", "--hw", hw.string(), "--out",
+                  session.string()});
+  EXPECT_EQ(run.wait(), 3);
+  EXPECT_EQ(run.err().rfind(hw.string() + ":3: B: unknown key 'bitrat'", 0), 0u) << run.err();
+  EXPECT_FALSE(fs::exists(session));
+  EXPECT_EQ(run.out(), "");
+  // --fast on real exos is a usage error (2), also before anything exists.
+  Child fast(dir, {"run", "protocols/conditions/soft.lua", "--yes", "--fast", "--hw",
+                   "hw/lab-dyad.lua", "--out", session.string()});
+  EXPECT_EQ(fast.wait(), 2);
+  EXPECT_NE(fast.err().find("--fast needs the simulated dyad"), std::string::npos) << fast.err();
+  EXPECT_FALSE(fs::exists(session));
+}
+
+// A real-time run of the simulated dyad, interrupted during its trial by `signals` SIGINTs.
+struct Interrupted {
+  int status = -1;
+  std::string out, err;
+  std::vector<log::Event> events;
+  log::SessionFile session;
+  TrialCsv trial;
+};
+Interrupted interrupt_real_time_run(int signals) {
+  test::enter_source_dir();
+  TempDir dir;
+  const fs::path session = dir.path() / "session";
+  // A loaded 2-core machine overruns now and then: not the fault under test here.
+  const fs::path hw =
+      dir.write("hw.lua", "return { supervisor = { max_overruns = 31, overrun_window = 0.1 } }\n");
+  const fs::path protocol =
+      dir.write("p.lua",
+                "protocol{ name = 'interrupted' }\n"
+                "trial{ name = 'soft', duration = 60, coupling = joint{ K = 30, C = 4 } }\n"
+                "trial{ name = 'never', duration = 1 }\n");
+  Child run(dir, {"run", protocol.string(), "--hw", hw.string(), "--out", session.string()});
+  // The trial's start reaches events.csv within the writer's 1 s flush.
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (slurp(session / "events.csv").find(",trial_start,") == std::string::npos &&
+         std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // K ramping in
+  for (int i = 0; i < signals; ++i) {
+    run.signal(SIGINT);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  Interrupted r;
+  r.status = run.wait();
+  r.out = run.out();
+  r.err = run.err();
+  r.events = read_events(session);
+  r.session = log::read_session_json(session / "session.json");
+  r.trial = read_trial(session / log::trial_file_name(1, "soft"));
+  return r;
+}
+
+TEST(RunCli, CtrlCOfARealTimeRunRampsOutAndClosesTheSession) {
+  const Interrupted r = interrupt_real_time_run(1);
+  EXPECT_EQ(r.status, 130) << r.err;
+  EXPECT_NE(r.out.find("session closed: "), std::string::npos) << r.out;
+  EXPECT_TRUE(r.session.end.closed);
+  ASSERT_EQ(r.session.trials.size(), 1u);  // 'never' did not begin
+  EXPECT_TRUE(r.session.trials[0].ended);
+  EXPECT_EQ(of_kind(r.events, log::EventKind::TrialEnd).size(), 1u);
+  EXPECT_TRUE(of_kind(r.events, log::EventKind::Fault).empty());
+  ASSERT_FALSE(r.trial.rows.empty());
+  EXPECT_EQ(r.trial.rows.size() % 2, 0u);
+  EXPECT_EQ(r.trial.number(r.trial.rows.size() - 1, "coupling_k_hip_l"), 0.0)
+      << "the coupling ramped out before the trial ended";
+}
+
+TEST(RunCli, ASecondCtrlCSafeStopsBothExosAndStillLeavesAValidLog) {
+  const Interrupted r = interrupt_real_time_run(2);
+  EXPECT_EQ(r.status, 130) << r.err;
+  EXPECT_TRUE(r.session.end.closed);
+  // The safe stop is the supervisor's reaction, logged as such.
+  EXPECT_FALSE(of_kind(r.events, log::EventKind::SafetyReaction).empty());
+  EXPECT_EQ(r.trial.rows.size() % 2, 0u);
+}
+
+}  // namespace
+}  // namespace exodyad::script
