@@ -193,7 +193,7 @@ void asymmetry_plot(Plotter& p, const TrialMetrics& t) {
       const double asym = (um.peak_flexion[j][0] - um.peak_flexion[j][1]) * kDeg;
       b << "set title "
         << gnuplot_quote(std::string("user ") + (u == 0 ? "A" : "B") + ", " + kJointName[j] +
-                         ": L - R = " + num(asym) + " deg")
+                         ": L - R = " + num(std::round(asym * 10) / 10) + " deg")
         << "\nset ylabel '" << kJointName[j] << " flexion (deg)'\nplot 'data/" << stem
         << ".dat' using 1:(NaN) notitle, " << band(c, "'#2ca02c'", "left") << ", "
         << band(c + 2, "'#9467bd'", "right") << "\n";

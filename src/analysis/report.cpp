@@ -176,7 +176,9 @@ std::string metrics_text(const Report& report) {
       s << "  tau_int RMS error " << kUser[u] << "    hip " << fmt(um.tau_rms_error[0], 2)
         << " Nm, knee " << fmt(um.tau_rms_error[1], 2) << " Nm\n";
     }
-    if (t.kind == TrialKind::JointUnidirectional || t.kind == TrialKind::JointAsymmetric)
+    // Every walking trial, not only the unidirectional one: the uncoupled trial's left/right
+    // difference is the users' own asymmetry, the baseline of what feedback or coupling adds.
+    if (t.kind != TrialKind::Task)
       for (int u = 0; u < 2; ++u)
         for (int j = 0; j < 2; ++j) {
           const UserMetrics& um = t.user[u];

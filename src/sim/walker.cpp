@@ -45,6 +45,21 @@ double load_share_at(double leg_phase, double stance_fraction) {
 
 }  // namespace
 
+double lowest_ankle_height(const GaitPattern& pattern, double trunk_lean, double thigh_length,
+                           double shank_length) {
+  // The ankle relative to the hip, gravity-aligned (CONTRACTS.md: thigh = hip - pitch, shank =
+  // thigh - knee), over the pattern's cycle at the display's sampling.
+  double lowest = 0;
+  LegReference l;
+  for (int i = 0; i < VisualReference::kSamples; ++i) {
+    pattern.evaluate(static_cast<double>(i) / VisualReference::kSamples, l);
+    const double thigh = l.q[0] - trunk_lean;
+    const double y = -(thigh_length * std::cos(thigh) + shank_length * std::cos(thigh - l.q[1]));
+    lowest = i == 0 ? y : std::min(lowest, y);
+  }
+  return lowest;
+}
+
 double stance_factor_at(double phase, double stance_fraction) {
   return load_share_at(phase, stance_fraction);
 }
@@ -343,12 +358,19 @@ void Walker::set_visual_reference(const VisualReference& v) {
   if (!(v.time_constant > 0)) fail("time_constant must be > 0 s");
   if (!(v.delay >= 0 && v.delay <= 2)) fail("delay must be in [0, 2] s");
   const double lt = body_.thigh_length(), ls = body_.shank_length();
-  std::array<double, VisualReference::kSamples> hip{}, knee{};
   for (int i = 0; i < VisualReference::kSamples; ++i) {
-    const Vec2& r = v.ankle[i];
-    if (!r.allFinite() || r.norm() < 1e-3) {
+    if (!v.ankle[i].allFinite() || v.ankle[i].norm() < 1e-3) {
       fail("ankle sample " + std::to_string(i) + " is not finite or at the hip");
     }
+  }
+  // The ground (walker.hpp): the loop's lowest point goes where the user's own ankle is lowest,
+  // his stance foot on the belt.
+  double shown_lowest = v.ankle[0].y();
+  for (const Vec2& r : v.ankle) shown_lowest = std::min(shown_lowest, r.y());
+  const Vec2 lift(0, lowest_ankle_height(pattern_, user_.trunk_lean, lt, ls) - shown_lowest);
+  std::array<double, VisualReference::kSamples> hip{}, knee{};
+  for (int i = 0; i < VisualReference::kSamples; ++i) {
+    const Vec2 r = v.ankle[i] + lift;
     // A target out of reach is tracked as closely as the leg allows (straight knee).
     const double d = std::clamp(r.norm(), std::abs(lt - ls) + 1e-6, lt + ls);
     // Two-link inverse kinematics with the knee flexed (shank behind the thigh line):

@@ -49,13 +49,21 @@ struct HumanTorques {
 //   gait phase: predictable periodic targets are tracked without the feedback delay's lag
 //   (predictive tracking, Stark 1968). A phase lag of the tracked pattern would instead make
 //   the tracking leg late against the other and the stance timing, an asymmetry of its own.
+// - the ground: the displayed loop is registered to the user's own lowest ankle position (his
+//   stance foot on the belt). A path scaled about its centre (display::ReferenceTrajectory) puts
+//   its stance part up to 2 cm below anything his leg reaches (three quarters of the paper's
+//   +35 %/+20 % path lie beyond it); on a treadmill he cannot lower his stance ankle in the hip
+//   frame, so he keeps the loop's bottom where his foot is and the whole vertical enlargement
+//   goes into foot clearance in swing (the increased knee and hip flexion that the scaled path
+//   of Marchal-Crespo et al. 2019, Front Neurosci 13:61, the paper's model, was meant to ask
+//   for). Without it the path asks the knee for +1 deg of peak flexion; with it, +4 deg.
 // - delay: 0.2 s before the user responds to a reference that appears (visual feedback
 //   corrections start 150..250 ms after a change, Franklin and Wolpert 2011, Neuron 72:425).
 // - time constant: 7.5 s, about three strides of the paper's slow treadmill gait (2.4 s): the
 //   fast, within-a-few-strides component of locomotor adaptation (Reisman et al. 2005,
 //   J Neurophysiol 94:2403).
 // - gain: 1, the user means to follow the whole path; what he misses comes from his impedance
-//   and the exo in the plant (tests/sim/test_visual_tracking: about 0.85 of the displayed
+//   and the exo in the plant (tests/sim/test_visual_tracking: about 0.8 of the displayed
 //   change of the ankle's fore-aft excursion is reached).
 // A new reference replaces the tracked path at once (its weight is where it was); clearing it
 // lets the weight decay with the time constant.
@@ -102,6 +110,11 @@ class FeedforwardTable {
 // g(q) and dg/dq (central differences) of a model with the stance factor alpha.
 void gravity_and_gradient(const model::ExoModel& model, model::ModelData& data, double alpha,
                           const Vec5& q, Vec5& g, model::Mat5& gradient);
+
+// The lowest ankle height relative to the hip (m, negative: below it) over a pattern's cycle, the
+// pattern's hip and knee at a trunk lean, with the given segment lengths.
+double lowest_ankle_height(const GaitPattern& pattern, double trunk_lean, double thigh_length,
+                           double shank_length);
 
 // The left foot's share of the body weight at a phase of the cycle (1 = left single stance).
 double stance_factor_at(double phase, double stance_fraction);
