@@ -4,11 +4,10 @@
 // decoupled in the same tick, the faulty exo safe within 3 ticks), no torque above the limits at
 // any time (every log row and every tick at the simulated drives) and a complete log with the
 // fault in events.csv. Detection times are bounded from the configuration, by hand.
-#include "test_faults_support.hpp"
-
 #include <limits>
 
 #include "can/virtual_bus.hpp"
+#include "test_faults_support.hpp"
 
 namespace exodyad::engine::testing {
 namespace {
@@ -128,7 +127,8 @@ TEST(Faults, BusOffStopsThatExoAndItsDrivesStopByThemselves) {
   for (int n = 0; n < 2 * consumer_ticks && faulted < 0; ++n) {
     f.tick();
     bool all = true;
-    for (canopen::Cia402State d : f.trace.back().drives[1]) all = all && d == canopen::Cia402State::Fault;
+    for (canopen::Cia402State d : f.trace.back().drives[1])
+      all = all && d == canopen::Cia402State::Fault;
     if (all) faulted = static_cast<int>(f.trace.size()) - injected;
   }
   ASSERT_GE(faulted, 0) << "B's drives did not reach Fault by themselves";
@@ -284,8 +284,8 @@ void tilt_test(double push, FaultKind expected, StopMode mode) {
       const TickRecord& t = f.trace[o.fault_index + n];
       EXPECT_EQ(t.s.exo[1].drive_state[0], canopen::Cia402State::OperationEnabled);
       for (int j = 0; j < 4; ++j)
-        EXPECT_NEAR(t.s.exo[1].motor_torque[j],
-                    -config.supervisor.stop_damping * t.drive_qd[1][j], 1e-9)
+        EXPECT_NEAR(t.s.exo[1].motor_torque[j], -config.supervisor.stop_damping * t.drive_qd[1][j],
+                    1e-9)
             << "tick " << n << " joint " << j;
     }
   }
@@ -532,9 +532,8 @@ TEST(Faults, LoopOverrunsDropTheCouplingAndItFadesOut) {
     }
   }
   EXPECT_TRUE(all_zero(trace[k + fade_ticks - 1].exo[0].tau_int_desired));
-  report("loop overruns: level 1 on the tick of overrun", std::to_string(sc.max_overruns + 1) +
-                                                               ", coupling faded out in " +
-                                                               ticks(fade_ticks, dt));
+  report("loop overruns: level 1 on the tick of overrun",
+         std::to_string(sc.max_overruns + 1) + ", coupling faded out in " + ticks(fade_ticks, dt));
   ASSERT_TRUE(engine->end_trial());
   ASSERT_TRUE(engine->wait_idle(2));
   engine->run_ticks(5);
