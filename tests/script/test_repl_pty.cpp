@@ -277,6 +277,27 @@ TEST(ReplOnTerminal, ChangeReadStateRefuseMultiLineExpressionAndQuit) {
   EXPECT_NE(slurp(history).find("hip.K"), std::string::npos);
 }
 
+// The history file carries what was typed into the next session (^P: the previous line).
+TEST(ReplOnTerminal, HistoryIsKeptAcrossSessions) {
+  exodyad::script::test::enter_source_dir();
+  exodyad::script::test::TempDir dir;
+  const std::filesystem::path history = dir.path() / "history";
+  for (int session = 0; session < 2; ++session) {
+    ReplOnPty repl(dir.path() / ("session" + std::to_string(session)), history);
+    ASSERT_TRUE(repl.started());
+    repl.read_until("\n> ", 60);
+    if (session == 0) {
+      EXPECT_NE(repl.type("6 * 7").find("\n42"), std::string::npos);
+    } else {
+      repl.send("\x10\x10");  // ^P twice: the line before the quit of the session before
+      EXPECT_NE(repl.type("").find("\n42"), std::string::npos);
+    }
+    repl.send("quit\r");
+    std::string rest;
+    EXPECT_EQ(repl.wait_exit(rest), 0) << rest;
+  }
+}
+
 // exodyad run --repl: the same prompt while a protocol's trial runs, the protocol's limits, the
 // trial's coupling as the starting point; quit ends the run as a first Ctrl-C does.
 TEST(ReplDuringRun, ChangesTheRunningTrialWithinTheProtocolsLimits) {
