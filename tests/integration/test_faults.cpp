@@ -398,6 +398,23 @@ TEST(Faults, OperatorAbortRampsDownThenStopsBoth) {
     for (int j = 0; j < 4; ++j) EXPECT_LE(std::abs(r.tau_motor[j]), 70.0 + 1e-9);
 }
 
+// A second Ctrl-C during the first one's ramp-down (Engine::request_safe_stop, async-signal-safe):
+// the immediate safe stop, both exos in the next tick (operator_stop, level 3), the ramp not
+// waited for.
+TEST(Faults, SecondCtrlCStopsBothAtOnce) {
+  FaultSession f;
+  f.start_coupled_trial();
+  f.engine().request_abort();
+  f.run(0.3);  // ramping down: K at 70 - 50 * 0.3 = 55 Nm/rad
+  ASSERT_TRUE(f.trace.back().s.coupling_active);
+  ASSERT_NEAR(f.trace.back().s.exo[0].coupling_k[0], 55.0, 0.2);
+  f.engine().request_safe_stop();
+  const Outcome o = expect_fault(f, 0.1, Reaction::kStopBoth, kBothExos,
+                                 FaultKind::kOperatorStop, "second Ctrl-C (safe stop)");
+  EXPECT_EQ(o.detected_after, 1);
+  finish_and_check_log(f, o, FaultKind::kOperatorStop, kBothExos, Reaction::kStopBoth);
+}
+
 // Recovery is explicit, refused while the condition holds, starts from transparency with the
 // coupling off, and reuses no setpoint of before the fault: the coupling comes back only when
 // set again, ramping in from zero.
@@ -416,7 +433,11 @@ TEST(Faults, RecoveryIsExplicitFromTransparencyWithNoOldSetpoint) {
   EXPECT_EQ(f.trace.back().s.exo[0].torque, TorqueState::kStopped);
 
   f.dyad().exo(0).set_button(sim::Button::Green, true);
-  f.tick(2);
+  f.run(0.5);
+  // The condition is gone, the fault is not: nothing recovers by itself.
+  EXPECT_EQ(f.trace.back().s.level, Reaction::kStopExo);
+  EXPECT_EQ(f.trace.back().s.exo[0].torque, TorqueState::kStopped);
+  EXPECT_FALSE(f.trace.back().s.coupling_active);
   ASSERT_TRUE(e.clear_faults());
   f.tick();
   Snapshot s = f.trace.back().s;
