@@ -409,8 +409,8 @@ TEST(Faults, SecondCtrlCStopsBothAtOnce) {
   ASSERT_TRUE(f.trace.back().s.coupling_active);
   ASSERT_NEAR(f.trace.back().s.exo[0].coupling_k[0], 55.0, 0.2);
   f.engine().request_safe_stop();
-  const Outcome o = expect_fault(f, 0.1, Reaction::kStopBoth, kBothExos,
-                                 FaultKind::kOperatorStop, "second Ctrl-C (safe stop)");
+  const Outcome o = expect_fault(f, 0.1, Reaction::kStopBoth, kBothExos, FaultKind::kOperatorStop,
+                                 "second Ctrl-C (safe stop)");
   EXPECT_EQ(o.detected_after, 1);
   finish_and_check_log(f, o, FaultKind::kOperatorStop, kBothExos, Reaction::kStopBoth);
 }
