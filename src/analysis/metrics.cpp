@@ -150,11 +150,13 @@ TrialMetrics analyse_trial(const TrialData& data, const AnalysisOptions& opt) {
         um.tau_int[j][l] = profile(tau_int[l], points);
         um.tau_des[j][l] = profile(tau_des[l], points);
       }
-      for (int l = 0; l < 2; ++l)
-        um.peak_flexion[j][l] =
-            um.angle[j][l].cycles > 0
-                ? *std::max_element(um.angle[j][l].mean.begin(), um.angle[j][l].mean.end())
-                : 0;
+      for (int l = 0; l < 2; ++l) {
+        const std::vector<double>& mean = um.angle[j][l].mean;
+        if (um.angle[j][l].cycles == 0 || mean.empty()) continue;
+        const auto [lo, hi] = std::minmax_element(mean.begin(), mean.end());
+        um.peak_flexion[j][l] = *hi;
+        um.range_of_motion[j][l] = *hi - *lo;
+      }
     }
     if (um.cycles[0] + um.cycles[1] == 0) {
       int total = 0;

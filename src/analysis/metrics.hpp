@@ -9,7 +9,9 @@
 //   the i-th analysed cycle of A is paired with the i-th of B (both on their own heel strikes);
 // - desired vs measured interaction torque over the cycle, and its RMS error over the analysed
 //   span (from the first analysed heel strike to the last);
-// - unidirectional trials: each user's left minus right peak flexion (max of the mean curve);
+// - each user's left minus right peak flexion (max of the mean curve) and range of motion (max
+//   minus min), in every walking trial: the uncoupled one is the users' own asymmetry, the
+//   baseline of what a unidirectional trial's feedback and coupling add;
 // - task-space trials: the swing ankle's height over time (relative to the stance ankle);
 // - synchrony: lag of each of B's heel strikes after A's nearest one of the same leg (within
 //   half of A's stride), mean and SD.
@@ -49,6 +51,9 @@ struct UserMetrics {
   std::array<bool, 2> has_tau_rms{};
   MeanSd stride_time;                                   // s, from this user's own heel strikes
   std::array<std::array<double, 2>, 2> peak_flexion{};  // [joint][leg] rad
+  // Max minus min of the mean curve, [joint][leg] rad: where a change shows in extension (the
+  // scaled path of the visual feedback lengthens the stride backward as much as forward).
+  std::array<std::array<double, 2>, 2> range_of_motion{};
   bool has_swing = false;
   double swing_height_peak = 0;  // m, highest swing ankle above the stance ankle
 };

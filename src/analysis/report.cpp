@@ -131,6 +131,14 @@ std::string metrics_csv(const Report& report) {
           out.row("peak_flexion_asymmetry", kUser[u], kJoint[j], "L-R",
                   (um.peak_flexion[j][0] - um.peak_flexion[j][1]) * kDeg, std::nullopt,
                   um.angle[j][0].cycles + um.angle[j][1].cycles, "deg");
+        for (int l = 0; l < 2; ++l)
+          if (um.angle[j][l].cycles > 0)
+            out.row("range_of_motion", kUser[u], kJoint[j], kLeg[l],
+                    um.range_of_motion[j][l] * kDeg, std::nullopt, um.angle[j][l].cycles, "deg");
+        if (um.angle[j][0].cycles > 0 && um.angle[j][1].cycles > 0)
+          out.row("range_of_motion_asymmetry", kUser[u], kJoint[j], "L-R",
+                  (um.range_of_motion[j][0] - um.range_of_motion[j][1]) * kDeg, std::nullopt,
+                  um.angle[j][0].cycles + um.angle[j][1].cycles, "deg");
         if (um.has_tau_rms[j])
           out.row("tau_int_rms_error", kUser[u], kJoint[j], "both", um.tau_rms_error[j],
                   std::nullopt, um.angle[j][kBothLegs].cycles, "Nm");
@@ -187,6 +195,10 @@ std::string metrics_text(const Report& report) {
             << fmt(um.peak_flexion[j][0] * kDeg, 1) << " deg, R "
             << fmt(um.peak_flexion[j][1] * kDeg, 1) << " deg, L-R "
             << fmt((um.peak_flexion[j][0] - um.peak_flexion[j][1]) * kDeg, 1) << " deg\n";
+          s << "  range of motion " << kUser[u] << " " << kJoint[j] << (j == 0 ? " " : "") << "  L "
+            << fmt(um.range_of_motion[j][0] * kDeg, 1) << " deg, R "
+            << fmt(um.range_of_motion[j][1] * kDeg, 1) << " deg, L-R "
+            << fmt((um.range_of_motion[j][0] - um.range_of_motion[j][1]) * kDeg, 1) << " deg\n";
         }
     if (t.kind == TrialKind::Task)
       for (int u = 0; u < 2; ++u)

@@ -123,6 +123,14 @@ TEST_F(PaperSession, UnidirectionalAsymmetryAtPeakFlexion) {
   EXPECT_NEAR(asym(1, kHip), 15.0, 1e-6);
   EXPECT_NEAR(asym(1, kKnee), 30.0, 1e-6);
   EXPECT_NEAR(m.user[0].peak_flexion[kKnee][kLeft] * kDeg, 60.0, 1e-6);
+  // Range of motion: hip = offset + amp sin (2 amp, both extremes on the 1 % grid at 25 and
+  // 75 %), knee = amp (1 - cos) / 2 (amp, from 0 % to 50 %).
+  const auto rom = [&](int u, int j, int l) { return m.user[u].range_of_motion[j][l] * kDeg; };
+  EXPECT_NEAR(rom(0, kHip, kLeft), 60.0, 1e-6);
+  EXPECT_NEAR(rom(0, kHip, kRight), 30.0, 1e-6);
+  EXPECT_NEAR(rom(0, kKnee, kLeft) - rom(0, kKnee, kRight), 36.0, 1e-6);
+  EXPECT_NEAR(rom(1, kHip, kLeft) - rom(1, kHip, kRight), 30.0, 1e-6);
+  EXPECT_NEAR(rom(1, kKnee, kRight), 20.0, 1e-6);
 }
 
 TEST_F(PaperSession, TaskSpaceAnkleHeights) {
