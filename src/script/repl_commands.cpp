@@ -113,7 +113,7 @@ const std::vector<ReplCommandDoc>& repl_command_docs() {
       {"mark TEXT", "an event in the session's log (Lua: mark(\"text\"))"},
       {"quit", "end the session: coupling ramped out, torque off, log closed (also exit, Ctrl-D)"},
       {"LUA",
-       "any Lua: a bare expression prints its value (now(), state().A.q); unfinished "
+       "any Lua: a bare expression prints its value (now(), state().A.angles_deg); unfinished "
        "input continues on the '>>' prompt"},
   };
   return docs;

@@ -229,7 +229,50 @@ bool ends_with(const std::string& s, const std::string& tail) {
   return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
 }
 
+// The REPL's commands run on a thread of their own with this count hook instead of the
+// sandbox's: Ctrl-C (the REPL's flag, also in `exodyad run --repl`, whose sandbox polls only the
+// run's cancellation) and a runaway budget, both sticky within the command so that a pcall in
+// it cannot swallow them.
+constexpr int kHookEvery = 1000;
+constexpr std::uint64_t kCommandBudget = 10'000'000;  // Lua instructions, as the sandbox's
+struct CommandHook {
+  std::uint64_t instructions = 0;
+  const char* why = nullptr;
+} g_command;
+
+void command_hook(lua_State* L, lua_Debug* /*ar*/) {
+  if (g_command.why == nullptr) {
+    g_command.instructions += kHookEvery;
+    if (ReplSignals::interrupt_pending())
+      g_command.why = "interrupted (Ctrl-C)";
+    else if (g_command.instructions > kCommandBudget)
+      g_command.why =
+          "runaway command: more than 10000000 Lua instructions (an endless loop?); stopped";
+    else
+      return;
+    lua_sethook(L, &command_hook, LUA_MASKCOUNT, 1);  // from now on at every instruction
+  }
+  luaL_error(L, "%s", g_command.why);
+}
+
 }  // namespace
+
+lua_State* Repl::Lua::command_thread() {
+  lua_State* L = sandbox->state();
+  if (thread_ref == LUA_NOREF) {
+    lua_newthread(L);
+    thread_ref = luaL_ref(L, LUA_REGISTRYINDEX);
+  }
+  lua_rawgeti(L, LUA_REGISTRYINDEX, thread_ref);
+  lua_State* co = lua_tothread(L, -1);
+  lua_pop(L, 1);
+  return co;
+}
+
+void Repl::Lua::arm_command_hook(lua_State* thread) {
+  g_command = CommandHook{};
+  lua_sethook(thread, &command_hook, LUA_MASKCOUNT, kHookEvery);
+}
 
 std::string format_values(lua_State* L, int first) {
   std::string out;
@@ -314,7 +357,7 @@ std::vector<std::string> Repl::Lua::names() const {
 }
 
 Repl::Lua::Outcome Repl::Lua::evaluate(const std::string& chunk) {
-  lua_State* L = sandbox->state();
+  lua_State* L = command_thread();
   const int base = lua_gettop(L);
   lua_pushcfunction(L, &located_message_handler);
   const std::string as_expression = "return " + chunk;
@@ -330,7 +373,7 @@ Repl::Lua::Outcome Repl::Lua::evaluate(const std::string& chunk) {
   }
   lua_rawgeti(L, LUA_REGISTRYINDEX, env_ref);
   lua_setupvalue(L, -2, 1);
-  sandbox->reset_budget();
+  arm_command_hook(L);
   if (lua_pcall(L, 0, LUA_MULTRET, base + 1) != LUA_OK) {
     const std::string msg = error_message(L, -1);
     repl.out() << msg << "\n";
@@ -338,7 +381,7 @@ Repl::Lua::Outcome Repl::Lua::evaluate(const std::string& chunk) {
     repl.out() << format_values(L, base + 2) << "\n";
   }
   lua_settop(L, base);
-  if (sandbox->stopped()) {  // interrupted (Ctrl-C) or runaway: the next command runs again
+  if (sandbox->stopped()) {  // the sandbox stopped a protocol function: the next command runs
     sandbox->clear_stop();
     sandbox->install_hook(L);
   }

@@ -28,6 +28,8 @@ struct Repl::Lua {
   std::vector<std::string> names() const;
 
   void define_environment();
+  lua_State* command_thread();  // the thread REPL commands run on (created once)
+  static void arm_command_hook(lua_State* thread);
 
   Repl& repl;
   RunOptions run_options;
@@ -35,7 +37,8 @@ struct Repl::Lua {
   std::unique_ptr<Sandbox> own_sandbox;  // exodyad repl only
   std::unique_ptr<ProtocolSession> own_session;
   Sandbox* sandbox = nullptr;
-  int env_ref = -2;  // LUA_NOREF
+  int env_ref = -2;     // LUA_NOREF
+  int thread_ref = -2;  // LUA_NOREF
 };
 
 // The values at [first, top] as the REPL prints them (tables expanded, strings plain at the top
