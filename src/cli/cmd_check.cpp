@@ -155,9 +155,10 @@ int simulated_run(const std::string& protocol, const script::HardwareDescription
   }
 
   const log::SessionFile session = log::read_session_json(host->session_dir() / "session.json");
-  std::printf("\nsimulated run (stepped clock, seed %llu): %zu trials, %.1f s simulated in %.1f s\n",
+  std::printf("\nsimulated run (stepped clock, seed %llu): %zu trial%s, %.1f s simulated in "
+              "%.1f s\n",
               static_cast<unsigned long long>(sim.dyad.simulator.seed), session.trials.size(),
-              host->now(), wall);
+              session.trials.size() == 1 ? "" : "s", host->now(), wall);
   std::printf("peak commanded torques, Nm (|desired interaction torque| the coupling asked, "
               "|motor torque| WECC commanded; any joint):\n");
   std::printf("  %-24s %9s %9s %9s %9s\n", "trial", "A tau_int", "A motor", "B tau_int",

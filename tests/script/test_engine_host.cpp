@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "coupling/settings.hpp"
+#include "engine/supervisor.hpp"
 #include "log/event.hpp"
 #include "log/session_info.hpp"
 #include "script/engine_host.hpp"
@@ -215,6 +216,38 @@ TEST(EngineHost, AnInterruptEndsTheTrialWithARampAndCancelsTheRun) {
   // Ended at 5 s of engine time plus the ramp out (70 / 50 = 1.4 s), not after 30 s.
   EXPECT_NEAR(hard.number(hard.rows.size() - 1, "time"), 5.0 + 70 / kRampK, 0.05);
   for (const log::Event& e : ev) EXPECT_NE(e.kind, log::EventKind::Fault) << e.text;
+}
+
+// User B's e-stop pressed from engine time `t` on.
+class EstopAt final : public engine::TickProbe {
+ public:
+  explicit EstopAt(double t) : t_(t) {}
+  void after_read(int exo, devices::X2Reading& reading) override {
+    if (host != nullptr && exo == 1 && host->now() >= t_) reading.estop_pressed = true;
+  }
+  EngineHost* host = nullptr;
+
+ private:
+  double t_;
+};
+
+TEST(EngineHost, AFaultStopsTheRunAndSaysWhich) {
+  EstopAt probe(5.0);  // 3 s into the trial (start-up: about 2 s)
+  HostRun r(&probe);
+  probe.host = r.host.get();
+  r.run("protocol{ name = 'host_test' }\n"
+        "trial{ name = 'hard', duration = 30, coupling = joint{ K = 70, C = 10 } }\n"
+        "trial{ name = 'never', duration = 1 }\n");
+  EXPECT_NE(r.result.status, RunStatus::Completed);
+  EXPECT_EQ(r.host->stop_reason(), EngineHost::Stop::kFault);  // exodyad run: exit status 4
+  const std::string why = r.host->stop_message();
+  EXPECT_NE(why.find(engine::rule(engine::FaultKind::kEmergencyStop).name), std::string::npos)
+      << why;
+  const std::vector<log::Event> ev = read_events(r.session());
+  ASSERT_FALSE(of_kind(ev, log::EventKind::Fault).empty());
+  EXPECT_GE(of_kind(ev, log::EventKind::Fault)[0]->time, 5.0);
+  EXPECT_EQ(of_kind(ev, log::EventKind::TrialStart).size(), 1u);  // 'never' did not begin
+  EXPECT_TRUE(log::read_session_json(r.session() / "session.json").end.closed);
 }
 
 TEST(EngineHost, NothingStartsBeforeTheProtocolPassedItsDryRun) {
