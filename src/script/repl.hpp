@@ -12,8 +12,9 @@
 //   assigns at the prompt lives in the REPL's table; reads fall through to the REPL's functions
 //   (set, coupling, off, help, keys, quit) and then to the sandbox's globals (the protocol API:
 //   state(), now(), mark(), joint{}, ...; the libraries).
-// - Ctrl-C interrupts the command that runs (the sandbox's instruction hook) or drops the line
-//   being typed; it never touches the engine: the coupling and the supervisor carry on.
+// - Ctrl-C interrupts the command that runs (commands run on a Lua thread of their own with the
+//   REPL's count hook, which also bounds a runaway command) or drops the line being typed; it
+//   never touches the engine: the coupling and the supervisor carry on.
 // - Changes go to the engine as a whole coupling target (Engine::set_coupling with source repl):
 //   the loop logs every changed value in events.csv (param_change, source repl, its time) and
 //   the coupling layer ramps to it between ticks; the REPL adds an info event with the line it

@@ -1,7 +1,7 @@
 #pragma once
 // The REPL's command vocabulary (issue 9): a few words for the common cases on top of Lua. A
 // line is a command only when it is exactly one of these forms; anything else is Lua (so
-// `state().A.q` or `set("hip.K", 40)` are Lua, and `state` alone is the command).
+// `state().A.angles_deg` or `set("hip.K", 40)` are Lua, and `state` alone is the command).
 #include <cstdint>
 #include <optional>
 #include <string>

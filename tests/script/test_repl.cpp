@@ -5,7 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <functional>
 #include <numbers>
+#include <sstream>
 #include <string>
 
 #include "script/errors.hpp"
@@ -283,6 +286,28 @@ TEST(ReplParams, DescribesTheTargetInTherapistsUnits) {
   EXPECT_EQ(describe_coupling(CouplingSettings{}), "none (transparency)");
   EXPECT_EQ(describe_coupling(joint_k(40, 20)),
             "joint, bidirectional, K hip 40, knee 20 Nm/rad, C 0 Nms/rad");
+}
+
+// ---- the man page ------------------------------------------------------------------------------
+
+// exodyad(1) lists every command at the prompt and every kind of key (the REPL's --help is
+// generated from the same tables; the man page is written by hand).
+TEST(ReplManPage, ListsEveryCommandAndKey) {
+  std::ifstream in(std::string(EXODYAD_SOURCE_DIR) + "/man/exodyad.1");
+  ASSERT_TRUE(in) << "man/exodyad.1";
+  std::stringstream buf;
+  buf << in.rdbuf();
+  const std::string man = buf.str();
+  for (const ReplCommandDoc& d : repl_command_docs()) {
+    const std::string usage = d.usage;
+    if (usage == "LUA") continue;
+    const std::string word = usage.substr(0, usage.find(' '));
+    EXPECT_NE(man.find(".It Ic " + word), std::string::npos) << word;
+  }
+  for (const char* key : {"[left.|right.][hip.|knee.]K", "[left.|right.][hip.|knee.]C",
+                          "[left.|right.][hip.|knee.]neutral_deg", "Kx", "Cy", "neutral_cm.y",
+                          "b_follows_a", "-max-step", "-history", "EXODYAD_HISTORY"})
+    EXPECT_NE(man.find(key), std::string::npos) << key;
 }
 
 // ---- printing values ---------------------------------------------------------------------------
