@@ -51,7 +51,7 @@ struct HumanTorques {
 //   the tracking leg late against the other and the stance timing, an asymmetry of its own.
 // - the ground: the displayed loop is registered to the user's own lowest ankle position (his
 //   stance foot on the belt). A path scaled about its centre (display::ReferenceTrajectory) puts
-//   its stance part up to 2 cm below anything his leg reaches (three quarters of the paper's
+//   its stance part 1 cm below anything his leg reaches (three quarters of the paper's
 //   +35 %/+20 % path lie beyond it); on a treadmill he cannot lower his stance ankle in the hip
 //   frame, so he keeps the loop's bottom where his foot is and the whole vertical enlargement
 //   goes into foot clearance in swing (the increased knee and hip flexion that the scaled path
