@@ -189,6 +189,35 @@ TEST(Faults, OnePercentRandomFrameLossIsToleratedAndCounted) {
   for (const log::Event& e : f.events) EXPECT_NE(e.kind, log::EventKind::Fault) << e.text;
 }
 
+// A lost frame must not disturb the estimate: the estimator skips the tick whose measurement is
+// incomplete, and its next step spans both ticks. Measured by the velocity estimate of the joint
+// whose drive frames were lost, against the drive's own velocity, right after each loss and on
+// ordinary ticks: no worse after a loss than the worst ordinary tick (with a factor of 2).
+TEST(Faults, LostFramesLeaveTheEstimateOnTrack) {
+  FaultSession f;
+  f.start_coupled_trial();
+  const auto knee = f.config().exo[0].hw.drive_nodes[1];  // A's left knee drive
+  double after_loss = 0, ordinary = 0;
+  for (int n = 0; n < 150; ++n) {
+    f.dyad().nodes(0).lose_frames(1, knee);
+    f.tick(2);  // the lost one (held), then the first complete one
+    const TickRecord& t = f.trace.back();
+    ASSERT_TRUE(f.trace[f.trace.size() - 2].s.exo[0].state_held);
+    ASSERT_FALSE(t.s.exo[0].state_held);
+    after_loss = std::max(after_loss, std::abs(t.s.exo[0].qd[2] - t.drive_qd[0][1]));
+    for (int k = 0; k < 8; ++k) {
+      f.tick();
+      const TickRecord& o = f.trace.back();
+      ordinary = std::max(ordinary, std::abs(o.s.exo[0].qd[2] - o.drive_qd[0][1]));
+    }
+  }
+  EXPECT_EQ(f.trace.back().s.faults, 0u);
+  EXPECT_LE(after_loss, 2 * ordinary) << "ordinary ticks: " << ordinary << " rad/s";
+  report("one lost drive frame every 10 ticks, 150 times: knee velocity estimate off the drive's",
+         "by at most " + std::to_string(after_loss) + " rad/s after a loss, " +
+             std::to_string(ordinary) + " rad/s on ordinary ticks");
+}
+
 TEST(Faults, BurstLossIsAFault) {
   FaultSession f;
   f.start_coupled_trial();
