@@ -226,6 +226,9 @@ TEST(ReplOnTerminal, ChangeReadStateRefuseMultiLineExpressionAndQuit) {
   EXPECT_NE(stopped.find("interrupted (Ctrl-C)"), std::string::npos) << stopped;
   EXPECT_NE(repl.type("1 + 1").find("\n2"), std::string::npos);
 
+  // Tab completes a key ("left.kn" -> "left.knee.", the common part of its three keys).
+  EXPECT_NE(repl.type("set left.kn\tK 10").find("left.knee.K 0 -> 10 Nm/rad"), std::string::npos);
+
   repl.send("quit\r");
   std::string rest;
   EXPECT_EQ(repl.wait_exit(rest), 0) << rest;
