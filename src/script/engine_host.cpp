@@ -85,16 +85,6 @@ const char* contact_text(model::Contact c) {
   return "?";
 }
 
-std::string fault_names(std::uint32_t bits) {
-  std::string out;
-  for (int k = 0; k < engine::kFaultKinds; ++k)
-    if (bits & (1u << k)) {
-      if (!out.empty()) out += ", ";
-      out += engine::rule(static_cast<engine::FaultKind>(k)).name;
-    }
-  return out;
-}
-
 log::SessionConfig session_config(const HardwareDescription& hw, log::SessionConfig c) {
   log::SessionInfo& i = c.info;
   i.hardware_name = hw.file.empty() ? hw.name : hw.file;
@@ -116,6 +106,16 @@ log::SessionConfig session_config(const HardwareDescription& hw, log::SessionCon
 }
 
 }  // namespace
+
+std::string fault_names(std::uint32_t bits) {
+  std::string out;
+  for (int k = 0; k < engine::kFaultKinds; ++k)
+    if (bits & (1u << k)) {
+      if (!out.empty()) out += ", ";
+      out += engine::rule(static_cast<engine::FaultKind>(k)).name;
+    }
+  return out;
+}
 
 EngineHost::EngineHost(const HardwareDescription& hw, EngineHostOptions options)
     : hw_(hw), options_(std::move(options)) {

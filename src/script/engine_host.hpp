@@ -50,6 +50,10 @@ class HostError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The names of the faults set in `faults` (engine::FaultKind bits), ", "-separated, as the
+// supervisor's table spells them ("estop, heartbeat_lost"); "" for none.
+std::string fault_names(std::uint32_t faults);
+
 struct EngineHostOptions {
   engine::ClockKind clock = engine::ClockKind::kStepped;
   // The session folder (out_dir or sessions_root) and its description; the host fills in the

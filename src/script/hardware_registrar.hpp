@@ -37,6 +37,17 @@ struct Num {
   bool required = false;
 };
 
+// The unit and range of a number's spec (type, default and doc are the caller's).
+inline NumberSpec range_of(const Num& n) {
+  NumberSpec spec;
+  spec.unit = n.unit;
+  spec.min = n.min;
+  spec.max = n.max;
+  spec.min_exclusive = n.min_exclusive;
+  spec.max_exclusive = n.max_exclusive;
+  return spec;
+}
+
 inline std::string exact(double v) {
   char b[40];
   std::snprintf(b, sizeof b, "%.17g", v);
@@ -64,12 +75,7 @@ class Reg {
   // access: U& -> an arithmetic field.
   template <class A>
   Reg& number(const std::string& key, const Num& n, std::string doc, A access) {
-    NumberSpec spec;
-    spec.unit = n.unit;
-    spec.min = n.min;
-    spec.max = n.max;
-    spec.min_exclusive = n.min_exclusive;
-    spec.max_exclusive = n.max_exclusive;
+    NumberSpec spec = range_of(n);
     spec.integer = n.integer;
     spec.required = n.required;
     const double to_si = n.to_si;
@@ -87,12 +93,7 @@ class Reg {
   // A value behind accessors in SI: get(const U&) -> double, set(U&, double).
   template <class G, class S>
   Reg& number_via(const std::string& key, const Num& n, std::string doc, G get_si, S set_si) {
-    NumberSpec spec;
-    spec.unit = n.unit;
-    spec.min = n.min;
-    spec.max = n.max;
-    spec.min_exclusive = n.min_exclusive;
-    spec.max_exclusive = n.max_exclusive;
+    NumberSpec spec = range_of(n);
     const double to_si = n.to_si;
     const std::string unit = n.unit;
     spec.default_doc = default_text([&](const U& u) { return shown(get_si(u) / to_si, unit); });
@@ -106,12 +107,7 @@ class Reg {
   template <class A>
   Reg& optional_number(const std::string& key, const Num& n, std::string default_doc,
                        std::string doc, A access) {
-    NumberSpec spec;
-    spec.unit = n.unit;
-    spec.min = n.min;
-    spec.max = n.max;
-    spec.min_exclusive = n.min_exclusive;
-    spec.max_exclusive = n.max_exclusive;
+    NumberSpec spec = range_of(n);
     spec.default_doc = std::move(default_doc);
     const double to_si = n.to_si;
     schema.number(key, spec, std::move(doc),

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <numbers>
 #include <regex>
@@ -79,7 +81,17 @@ TEST(HardwareKeys, SimDyadLoadsToExactlyTheSimulatedDefaults) {
   const engine::DyadConfig expected = engine::simulated_dyad_defaults(hw.dyad.urdf);
   EXPECT_EQ(std::filesystem::canonical(hw.dyad.urdf),
             std::filesystem::canonical("hw/x2.urdf"));
-  const std::set<std::string> differing = differences(hw, describe_dyad(expected));
+  const HardwareDescription defaults = describe_dyad(expected);
+  std::set<std::string> differing = differences(hw, defaults);
+  // The reference trajectory beside hw/sim-dyad.lua, the default's in the installed data when
+  // there is an installation (data_hw_dir): the same file, in two places.
+  differing.erase("feedback_reference");
+  const auto text_of = [](const std::filesystem::path& p) {
+    std::ifstream in(p);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  EXPECT_EQ(text_of(hw.feedback_reference), text_of(defaults.feedback_reference));
+  EXPECT_FALSE(text_of(hw.feedback_reference).empty());
   EXPECT_TRUE(differing.empty()) << ::testing::PrintToString(differing);
   // What the limits map onto, field by field (WECC's joint limits of both exos, the coupling).
   for (int i = 0; i < engine::kExos; ++i) {
