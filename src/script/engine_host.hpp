@@ -117,6 +117,8 @@ class EngineHost final : public ProtocolHost {
   // The coupling target the host last gave the engine: the open trial's, none between trials,
   // or what set_coupling() set.
   const coupling::CouplingSettings& coupling_target() const { return coupling_target_; }
+  // A trial is open (begin_trial() ran, end_trial() not yet).
+  bool trial_open() const { return trial_open_; }
   // A new coupling target from the REPL or the operator (validated by the caller against
   // effective_limits()); the engine logs each changed value with `source`.
   engine::CommandResult set_coupling(const coupling::CouplingSettings& target,

@@ -54,14 +54,7 @@ const char* contact_name(model::Contact c) {
 }
 
 std::string faults_text(std::uint32_t bits) {
-  if (bits == 0) return "none";
-  std::string out;
-  for (int k = 0; k < engine::kFaultKinds; ++k)
-    if (bits & (1u << k)) {
-      if (!out.empty()) out += ", ";
-      out += engine::rule(static_cast<engine::FaultKind>(k)).name;
-    }
-  return out;
+  return bits == 0 ? std::string("none") : fault_names(bits);
 }
 
 }  // namespace
@@ -96,7 +89,7 @@ Repl::Repl(EngineHost& host, ReplOptions options) : host_(host), options_(std::m
 }
 
 Repl::Repl(EngineHost& host, Sandbox& protocol_sandbox, ReplOptions options)
-    : host_(host), options_(std::move(options)) {
+    : host_(host), options_(std::move(options)), during_protocol_(true) {
   lua_ = std::make_unique<Lua>(*this, protocol_sandbox);
 }
 
@@ -296,6 +289,12 @@ std::string Repl::set_text(const std::string& key, const std::string& value, boo
   const std::string what = "set " + key + " " + value;
   try {
     const ParamKey k = parse_param_key(key);
+    // A protocol holds transparency between its trials (rests, prompts): the REPL changes the
+    // running trial's coupling only (which its end ramps out).
+    if (during_protocol_ && !host_.trial_open())
+      throw ScriptError("",
+                        "no trial is running: between trials the protocol holds "
+                        "transparency; change the coupling during a trial");
     const ChangeRules rules{host_.effective_limits(), host_.hardware_limits(), options_.max_step};
     ParamChange change;
     if (k.quantity == ParamQuantity::kDirection) {

@@ -101,6 +101,7 @@ class Repl {
   std::unique_ptr<LineReader> reader_;
   std::string pending_;  // an unfinished chunk (continuation lines)
   bool quit_ = false, started_ = false;
+  bool during_protocol_ = false;  // on a running protocol's sandbox (exodyad run --repl)
   std::uint32_t faults_reported_ = 0;
 };
 

@@ -335,6 +335,23 @@ TEST(ReplDuringRun, ChangesTheRunningTrialWithinTheProtocolsLimits) {
   EXPECT_NE(events.find("trial_end,,,,,walk"), std::string::npos) << events;
 }
 
+// Between a protocol's trials the REPL leaves the coupling alone (the protocol holds
+// transparency there).
+TEST(ReplDuringRun, RefusesChangesBetweenTrials) {
+  exodyad::script::test::enter_source_dir();
+  exodyad::script::test::TempDir dir;
+  const std::filesystem::path protocol = dir.path() / "p.lua";
+  std::ofstream(protocol) << "rest(60)\n";
+  ReplOnPty repl(dir.path() / "session", dir.path() / "history", protocol);
+  ASSERT_TRUE(repl.started());
+  repl.read_until("\n> ", 60);
+  const std::string refused = repl.type("set hip.K 10");
+  EXPECT_NE(refused.find("refused: no trial is running"), std::string::npos) << refused;
+  repl.send("quit\r");
+  std::string rest;
+  EXPECT_EQ(repl.wait_exit(rest), 130) << rest;
+}
+
 // Input that is not a terminal (a pipe): the same REPL, prompts printed, end of input ends the
 // session cleanly.
 TEST(ReplOnPipe, EndOfInputClosesTheSession) {
