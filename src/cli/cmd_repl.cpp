@@ -35,6 +35,11 @@ constexpr const char* kReplUsageHead =
     "a refusal says why and is logged too. The rows go to idle.csv of the session\n"
     "folder (no trial is open).\n"
     "\n"
+    "'exodyad run PROTOCOL --repl' offers the same prompt while a protocol runs:\n"
+    "there set changes the running trial's coupling only (between trials the\n"
+    "protocol holds transparency), within the protocol's limits; the trial's end\n"
+    "ramps it out; quit ends the run as Ctrl-C does without --repl.\n"
+    "\n"
     "commands at the prompt:\n";
 
 constexpr const char* kReplUsageTail =
@@ -42,11 +47,11 @@ constexpr const char* kReplUsageTail =
     "Lua at the prompt, as in the standalone interpreter: a bare expression prints\n"
     "its value; unfinished input continues on the '>>' prompt; variables assigned\n"
     "there live in the REPL's own table (the protocol functions - state(), now(),\n"
-    "mark(), joint{}, ... - and the libraries are read-only). Tab completes commands,\n"
-    "keys and names. Ctrl-C interrupts the running command or drops the line being\n"
-    "typed; it never changes the coupling or the safety of the users. Ctrl-D, quit\n"
-    "or SIGTERM end the session cleanly: the coupling ramps out, torque off, the log\n"
-    "is closed.\n"
+    "mark(), joint{}, ... - and the libraries are read-only). Tab completes\n"
+    "commands, keys and names. Ctrl-C interrupts the running command or drops the\n"
+    "line being typed; it never changes the coupling or the safety of the users.\n"
+    "Ctrl-D, quit or SIGTERM end the session cleanly: the coupling ramps out, torque\n"
+    "off, the log is closed.\n"
     "\n"
     "options:\n"
     "  -w, --hw FILE        hardware description (default: the simulated dyad,\n"
@@ -66,8 +71,7 @@ constexpr const char* kReplUsageTail =
 
 void print_usage(std::FILE* out) {
   std::fputs(kReplUsageHead, out);
-  for (const script::ReplCommandDoc& d : script::repl_command_docs())
-    std::fprintf(out, "  %-15s %s\n", d.usage, d.doc);
+  std::fputs(script::command_help_text().c_str(), out);
   std::fputs("\nkeys of set (therapists' units, as in joint{} and task{}):\n", out);
   for (const std::string& k : script::param_key_help()) std::fprintf(out, "  %s\n", k.c_str());
   std::fputs(kReplUsageTail, out);

@@ -201,12 +201,9 @@ void Repl::feed(const std::string& line) {
 // ---- the vocabulary ----------------------------------------------------------------------------
 
 void Repl::show_help() {
-  for (const ReplCommandDoc& d : repl_command_docs()) {
-    std::string usage = d.usage;
-    usage.resize(std::max<std::size_t>(usage.size(), 15), ' ');
-    out() << "  " << usage << " " << d.doc << "\n";
-  }
-  out() << "  Ctrl-C interrupts the command (or drops the line); it never changes the coupling.\n";
+  out() << command_help_text()
+        << "  Ctrl-C interrupts the command (or drops the line); it never changes the coupling.\n"
+        << std::flush;
 }
 
 void Repl::show_keys() {

@@ -1,5 +1,6 @@
 #include "script/repl_commands.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
@@ -117,6 +118,26 @@ const std::vector<ReplCommandDoc>& repl_command_docs() {
        "input continues on the '>>' prompt"},
   };
   return docs;
+}
+
+std::string command_help_text() {
+  constexpr std::size_t kIndent = 18, kWidth = 79;
+  std::string out;
+  for (const ReplCommandDoc& d : repl_command_docs()) {
+    std::string line = "  " + std::string(d.usage);
+    line.resize(std::max(line.size() + 1, kIndent), ' ');
+    for (std::string_view word : tokens(d.doc)) {
+      if (line.size() + word.size() > kWidth && line.size() > kIndent) {
+        line.pop_back();  // the blank after the last word
+        out += line + "\n";
+        line = std::string(kIndent, ' ');
+      }
+      line += std::string(word) + " ";
+    }
+    line.pop_back();
+    out += line + "\n";
+  }
+  return out;
 }
 
 std::vector<std::string> repl_command_words() {

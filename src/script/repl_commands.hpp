@@ -42,6 +42,8 @@ struct ReplCommandDoc {
 };
 // The vocabulary, one entry per command, in help order (help, --help and the man page).
 const std::vector<ReplCommandDoc>& repl_command_docs();
+// The vocabulary as help and --help print it: "  usage   doc", the doc wrapped at 79 columns.
+std::string command_help_text();
 // The command words, for completion.
 std::vector<std::string> repl_command_words();
 

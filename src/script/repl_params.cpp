@@ -228,14 +228,13 @@ const std::vector<std::string>& param_key_names() {
 
 std::vector<std::string> param_key_help() {
   return {
-      "[left.|right.][hip.|knee.]K            joint stiffness, Nm/rad (all joints without a "
-      "prefix)",
+      "[left.|right.][hip.|knee.]K            joint stiffness, Nm/rad (bare: all)",
       "[left.|right.][hip.|knee.]C            joint damping, Nms/rad",
       "[left.|right.][hip.|knee.]neutral_deg  neutral angle of q_A - q_B, deg",
-      "Kx, Ky                                 task-space stiffness (swing ankles), N/m",
-      "Cx, Cy                                 task-space damping, Ns/m",
-      "neutral_cm.x, neutral_cm.y             task-space neutral of r_A - r_B, cm",
-      "direction                              bidirectional, b_follows_a or a_follows_b",
+      "Kx, Ky                                 task stiffness (swing ankles), N/m",
+      "Cx, Cy                                 task damping, Ns/m",
+      "neutral_cm.x, neutral_cm.y             task neutral of r_A - r_B, cm",
+      "direction                              bidirectional|b_follows_a|a_follows_b",
   };
 }
 
