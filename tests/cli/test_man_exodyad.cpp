@@ -28,25 +28,30 @@ struct Help {
   std::vector<std::string> commands;  // the "commands:" block
 };
 
+// Options come from the usage paragraph and from the option table ("  -w, --hw FILE",
+// "      --imu-bus-a IF"), never from prose, which may name another command's options.
 Help parse_help(const std::string& text) {
   Help h;
   static const std::regex long_option(R"((?:^|[^A-Za-z0-9-])(--[A-Za-z][A-Za-z0-9-]*))");
-  for (auto it = std::sregex_iterator(text.begin(), text.end(), long_option);
-       it != std::sregex_iterator(); ++it)
-    h.options.insert((*it)[1]);
-  // Short options only where an option table starts a line ("  -w, --hw FILE"), so that
-  // prose cannot add any.
-  static const std::regex short_option(R"(^\s{1,10}(-[A-Za-z0-9])(?:[,\s]|$))");
+  static const std::regex table_row(
+      R"(^\s{1,10}(?:(-[A-Za-z0-9])(?:,\s+(--[A-Za-z][A-Za-z0-9-]*))?|(--[A-Za-z][A-Za-z0-9-]*))(?:\s|$))");
   static const std::regex command(R"(^  ([a-z][a-z0-9-]*)\s{2,}\S)");
   std::istringstream lines(text);
-  bool in_commands = false;
+  bool in_usage = false, in_commands = false;
   for (std::string l; std::getline(lines, l);) {
     std::smatch m;
-    if (std::regex_search(l, m, short_option)) h.options.insert(m[1]);
+    if (l.rfind("usage:", 0) == 0) in_usage = true;
+    if (l.empty()) in_usage = in_commands = false;
+    if (in_usage) {
+      for (auto it = std::sregex_iterator(l.begin(), l.end(), long_option);
+           it != std::sregex_iterator(); ++it)
+        h.options.insert((*it)[1]);
+    } else if (std::regex_search(l, m, table_row)) {
+      for (int g = 1; g <= 3; ++g)
+        if (m[g].matched) h.options.insert(m[g]);
+    }
     if (l == "commands:") {
       in_commands = true;
-    } else if (l.empty()) {
-      in_commands = false;
     } else if (in_commands && std::regex_search(l, m, command)) {
       h.commands.push_back(m[1]);
     }
@@ -182,13 +187,14 @@ std::string without_line(std::string text, const std::string& line) {
 
 TEST(ManExodyad, HelpParser) {
   const Help h = parse_help(
-      "usage: exodyad x FILE [--hw FILE]\n\ncommands:\n  dump     print frames\n"
-      "  send     send frames, see --long-in-prose\n\noptions:\n"
+      "usage: exodyad x FILE [--hw FILE]\n         [--in-usage N]\n\ncommands:\n"
+      "  dump     print frames\n  send     send frames, see --long-in-prose\n\n"
+      "'exodyad run --repl' is another command's option.\n\noptions:\n"
       "  -w, --hw FILE  hardware description (default -x, not an option,\n"
-      "                 -y neither)\n      --imu-bus-a IF  long only\n  -q  short only\n"
-      "  -h, --help     show this help and exit\n");
-  EXPECT_EQ(h.options, (std::set<std::string>{"-w", "--hw", "--long-in-prose", "--imu-bus-a",
-                                              "-q", "-h", "--help"}));
+      "                 -y neither, nor --z)\n      --imu-bus-a IF  long only\n"
+      "  -q  short only\n  -h, --help     show this help and exit\n");
+  EXPECT_EQ(h.options, (std::set<std::string>{"-w", "--hw", "--in-usage", "--imu-bus-a", "-q",
+                                              "-h", "--help"}));
   EXPECT_EQ(h.commands, (std::vector<std::string>{"dump", "send"}));
 }
 
