@@ -40,7 +40,8 @@ constexpr const char* kRunUsage =
     "  -w, --hw FILE            hardware description (default: the simulated dyad,\n"
     "                           hw/sim-dyad.lua of the installation)\n"
     "  -f, --fast               stepped clock: as fast as the computer goes (the\n"
-    "                           simulated dyad only)\n"
+    "                           simulated dyad only; serves no feedback page, its\n"
+    "                           time would not be the wall clock's)\n"
     "  -y, --yes                answer every prompt automatically (logged); without it\n"
     "                           prompts are asked on the terminal, or are errors when\n"
     "                           stdin is not one\n"
@@ -213,7 +214,10 @@ int run_run(int argc, char** argv) {
                                                     : script::EngineHostOptions::Status::kNone;
   if (a.repl) o.status = script::EngineHostOptions::Status::kNone;  // the prompt's line
   o.planned_trials = static_cast<int>(dry.timeline.trials.size());
-  o.serve_display = feedback && !a.no_display;
+  // The page follows the engine's clock: on the stepped clock a trial would flash by, and a
+  // port another run holds would fail a run that nobody watches. The simulated user still sees
+  // the path (EngineHost's Feedback).
+  o.serve_display = feedback && !a.no_display && !a.fast;
   o.display = a.display;
   std::unique_ptr<script::EngineHost> host;
   try {
