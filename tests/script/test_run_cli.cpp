@@ -170,6 +170,16 @@ TEST(RunCli, AnInvalidProtocolExitsThreeAndWritesNoSessionFolder) {
   EXPECT_EQ(run.out(), "");
 }
 
+TEST(RunCli, APromptWithoutATerminalNeedsYesAndNothingStarts) {
+  test::enter_source_dir();
+  TempDir dir;
+  const fs::path session = dir.path() / "session";
+  Child run(dir, {"run", "protocols/icorr2023.lua", "--fast", "--out", session.string()});
+  EXPECT_EQ(run.wait(), 3);
+  EXPECT_EQ(run.err().rfind("protocols/icorr2023.lua:27: prompt(", 0), 0u) << run.err();
+  EXPECT_FALSE(fs::exists(session));
+}
+
 TEST(RunCli, AnInvalidHardwareDescriptionExitsThreeBeforeAnythingExists) {
   test::enter_source_dir();
   TempDir dir;
