@@ -129,7 +129,7 @@ bool Repl::step(double timeout) {
     reader_ = make_line_reader(lo);
     reader_->start_line(prompt());
   }
-  if (quit_) return false;
+  if (quit_ || !reader_) return false;
   std::vector<std::string> lines;
   const bool more = reader_->poll(timeout, lines);
   if (ReplSignals::take_interrupt() && lines.empty()) {  // Ctrl-C at the prompt
@@ -150,6 +150,7 @@ bool Repl::step(double timeout) {
     out() << "\n";  // Ctrl-D: the prompt's line ends
     quit_ = true;
   }
+  if (quit_) reader_.reset();  // history saved, the terminal back to normal at once
   return !quit_;
 }
 
