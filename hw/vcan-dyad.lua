@@ -15,6 +15,11 @@ return {
     can_interface = "vcan1",
     imu = { separate_channel = false },
   },
+  -- With each IMU on its exo's channel a 1 Mbit/s bus would carry 95 % at 333 Hz, above the
+  -- default 80 % ceiling. A vcan has no bit time (frames are not serialized), so the ceiling
+  -- protects nothing here; it is raised rather than running the controller at an untuned rate.
+  -- Never copy this into a description of real buses (hw/lab-dyad.lua keeps 80 %).
+  bus_load_ceiling = 99,
   -- A vcan guest rarely grants SCHED_FIFO; the engine says so at start-up and runs anyway.
   realtime = { priority = 80, lock_memory = false },
 }

@@ -13,6 +13,7 @@
 #include <sstream>
 #include <string>
 
+#include "devices/bus_frames.hpp"
 #include "script/hardware.hpp"
 #include "script/table_lines.hpp"
 #include "script_test_support.hpp"
@@ -159,6 +160,20 @@ TEST(HardwareKeys, VcanDyadSharesEachExosChannelWithItsImu) {
   EXPECT_EQ(hw.dyad.exo[1].hw.can_interface, "vcan1");
   EXPECT_FALSE(hw.dyad.exo[0].hw.imu.separate_channel);
   EXPECT_FALSE(hw.dyad.exo[1].hw.imu.separate_channel);
+}
+
+// Every description we ship must pass the engine's start-up bus-load check (engine.cpp refuses a
+// channel above the ceiling): a shipped file that cannot start is a broken example.
+TEST(HardwareKeys, EveryShippedDescriptionFitsItsBusLoadCeiling) {
+  test::enter_source_dir();
+  for (const char* file : {"hw/sim-dyad.lua", "hw/lab-dyad.lua", "hw/vcan-dyad.lua"}) {
+    const HardwareDescription hw = load_hardware(file);
+    for (const auto& e : hw.dyad.exo) {
+      const devices::BusLoad load = devices::bus_load(e.hw, hw.dyad.rate_hz, e.bitrate);
+      EXPECT_LE(load.main_percent, hw.dyad.bus_load_ceiling) << file << " exo " << e.hw.name;
+      EXPECT_LE(load.imu_percent, hw.dyad.bus_load_ceiling) << file << " exo " << e.hw.name;
+    }
+  }
 }
 
 // A simulated description of one key written with `value` (file units).
