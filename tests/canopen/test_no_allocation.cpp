@@ -10,19 +10,7 @@
 #include "canopen/cia402_drive.hpp"
 #include "canopen/drive_setup.hpp"
 #include "fixture.hpp"
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<std::size_t> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t n) {
-  if (g_counting) ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "counting_new.hpp"
 
 namespace exodyad::canopen::testing {
 namespace {
@@ -103,12 +91,12 @@ TEST_F(NoAllocation, HundredLockstepTicksAllocateNothing) {
   g_counting = true;
   for (int i = 0; i < 100; ++i) tick(i);
   g_counting = false;
-  EXPECT_EQ(g_allocations.load(), 0u);
+  EXPECT_EQ(g_allocations.load(), 0);
   // The counter itself works: one deliberate allocation is seen.
   g_counting = true;
   auto probe = std::make_unique<int>(1);
   g_counting = false;
-  EXPECT_EQ(g_allocations.load(), 1u);
+  EXPECT_EQ(g_allocations.load(), 1);
   // The ticks did what they should: the fault happened and was reset.
   const auto emcy = spy.take(0x081);
   ASSERT_EQ(emcy.size(), 2u);

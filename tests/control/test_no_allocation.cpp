@@ -11,32 +11,17 @@
 #include "control/wecc.hpp"
 #include "plant.hpp"
 #include "wecc_test_support.hpp"
-
-namespace {
-std::atomic<bool> counting{false};
-std::atomic<long> allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#include "counting_new.hpp"
 
 namespace exodyad::control {
 namespace {
 
 TEST(NoAllocation, CountingWorks) {
-  counting = true;
+  g_counting = true;
   auto* p = new int(3);
-  counting = false;
+  g_counting = false;
   delete p;
-  EXPECT_EQ(allocations.exchange(0), 1);
+  EXPECT_EQ(g_allocations.exchange(0), 1);
 }
 
 TEST(NoAllocation, EstimationAndWeccTicksAllocateNothing) {
@@ -66,14 +51,14 @@ TEST(NoAllocation, EstimationAndWeccTicksAllocateNothing) {
     const ExoMeasurement m = plant.measure();
     Vec5 desired = Vec5::Zero();
     desired[1] = (k % 500 < 250) ? 0.0 : 80.0 * (state.q[1] - 0.3);  // a spring, sometimes stiff
-    counting = true;
+    g_counting = true;
     estimator.step(m, 0.003, state);
     wecc.step(state, desired, 0.003, out);
-    counting = false;
+    g_counting = false;
     command = out.motor_torque;
     ++ticks;
   }
-  EXPECT_EQ(allocations.load(), 0) << "over " << ticks << " ticks";
+  EXPECT_EQ(g_allocations.load(), 0) << "over " << ticks << " ticks";
 }
 
 // The elastic (infeasible) path and the fallbacks too.
@@ -87,13 +72,13 @@ TEST(NoAllocation, WeccOnConflictingAndInvalidTicksAllocatesNothing) {
   for (int k = 0; k < 2000; ++k) {
     testing::RandomTick t = testing::random_tick(rng, config.limits, k % 3 == 0);
     if (k % 97 == 0) t.state.tau_int[2] = std::nan("");
-    counting = true;
+    g_counting = true;
     wecc.step(t.state, t.tau_int_desired, 0.003, out);
-    counting = false;
+    g_counting = false;
     infeasible += !out.feasible;
   }
   EXPECT_GT(infeasible, 100);
-  EXPECT_EQ(allocations.load(), 0);
+  EXPECT_EQ(g_allocations.load(), 0);
 }
 
 }  // namespace

@@ -7,20 +7,11 @@
 #include <vector>
 
 #include "helpers.hpp"
+#include "counting_new.hpp"
 
 namespace {
-std::atomic<bool> g_armed{false};
-std::atomic<long> g_allocations{0};
 char* volatile g_sink = nullptr;
 }  // namespace
-
-void* operator new(std::size_t size) {
-  if (g_armed.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace exodyad::coupling::testing {
 namespace {
@@ -28,12 +19,12 @@ namespace {
 TEST(Allocation, StepAllocatesNothingInAnyMode) {
   // The counter itself works.
   volatile std::size_t size = 64;
-  g_armed = true;
+  g_counting = true;
   {
     std::vector<char> probe(size);
     g_sink = probe.data();
   }
-  g_armed = false;
+  g_counting = false;
   ASSERT_EQ(g_allocations.exchange(0), 1);
 
   CouplingLimits lim;
@@ -50,12 +41,12 @@ TEST(Allocation, StepAllocatesNothingInAnyMode) {
   CouplingInput a = task_input(Support::LeftStance, qa, qda);
   CouplingInput b = task_input(Support::LeftStance, qb, qdb);
   const auto run = [&](int ticks) {
-    g_armed = true;
+    g_counting = true;
     for (int n = 0; n < ticks; ++n) {
       a.gait.contact = (n / 100) % 3 ? model::Contact::LeftStance : model::Contact::DoubleStance;
       c.step(a, b, kDt, out);
     }
-    g_armed = false;
+    g_counting = false;
   };
   c.set_target(s);
   run(500);  // joint, ramping in

@@ -9,19 +9,7 @@
 
 #include "sim/sim_dyad.hpp"
 #include "x2_fixture.hpp"
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<std::size_t> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t n) {
-  if (g_counting) ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "counting_new.hpp"
 
 namespace exodyad::sim::testing {
 namespace {
@@ -60,7 +48,7 @@ TEST(SimDyadAllocation, TickPathAllocatesNothing) {
       while (d->pop_event(e)) ++events;
   }
   g_counting = false;
-  EXPECT_EQ(g_allocations.load(), 0u);
+  EXPECT_EQ(g_allocations.load(), 0);
   EXPECT_GT(events, 0u);  // the path with events was exercised
   EXPECT_EQ(a.zeroing_state(), devices::ZeroingState::Done);
 }

@@ -12,6 +12,7 @@
 
 #include "coupling/coupling.hpp"
 #include "gait_metrics.hpp"
+#include "coupled_pair.hpp"
 #include "sim_fixture.hpp"
 #include "wecc_walker.hpp"
 
@@ -83,23 +84,8 @@ Trial dyad_trial(double k, double c) {
   s.gains.joint.K = Vec4::Constant(k);
   s.gains.joint.C = Vec4::Constant(c);
   coupling.set_target(s);
-  coupling::CouplingInput ia, ib;
-  coupling::CouplingOutput out;
   testing::Recording ra, rb;
-  for (int i = 0; i < static_cast<int>(60.0 / kDt); ++i) {
-    a.estimate();
-    b.estimate();
-    ia.q = a.q();
-    ia.qd = a.qd();
-    ib.q = b.q();
-    ib.qd = b.qd();
-    coupling.step(ia, ib, kDt, out);
-    a.command_and_step(out.tau_a);
-    b.command_and_step(out.tau_b);
-    ra.record(a.exo.truth());
-    rb.record(b.exo.truth());
-    EXPECT_TRUE(a.exo.truth().q.allFinite() && b.exo.truth().q.allFinite());
-  }
+  testing::run_coupled_pair(a, b, coupling, 60.0, kDt, ra, rb);
   Trial t;
   t.own = testing::joint_differences(ra, rb, true, 2);
   t.aligned = testing::joint_differences(ra, rb, false, 2);
