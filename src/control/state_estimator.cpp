@@ -61,16 +61,29 @@ void StateEstimator::reset() {
   pitch_ = pitch_rate_ = pitch_torque_ = 0.0;
   primed_ = false;
   last_ = ExoState{};
+  skipped_ = 0.0;
 }
 
-void StateEstimator::step(const ExoMeasurement& m, double dt, ExoState& out) {
-  if (!(dt > 0.0) || !std::isfinite(dt) || !m.q_joint.allFinite() || !m.qd_joint.allFinite() ||
-      !m.tau_strain.allFinite()) {
+void StateEstimator::step(const ExoMeasurement& m, double dt_given, ExoState& out) {
+  if (!(dt_given > 0.0) || !std::isfinite(dt_given)) {
     out = last_;
     out.valid = false;
     out.gait.heel_strike = false;
     return;
   }
+  if (!m.q_joint.allFinite() || !m.qd_joint.allFinite() || !m.tau_strain.allFinite()) {
+    // The filters stay untouched, so the next step must span this period too: stepped by one
+    // period after a lost frame, the Kalman filter would read the encoder's two periods of
+    // travel as one, a spurious acceleration of about qd / dt (300 rad/s^2 at 1 rad/s) that
+    // WECC then pushes with, up to the torque limit and beyond the strain gauges' range.
+    skipped_ += dt_given;
+    out = last_;
+    out.valid = false;
+    out.gait.heel_strike = false;
+    return;
+  }
+  const double dt = dt_given + skipped_;
+  skipped_ = 0.0;
   const BackpackPitch imu = backpack_pitch(config_.imu, m.imu_orientation, m.imu_gyro);
   if (imu.valid) {
     pitch_ = imu.pitch;

@@ -94,7 +94,8 @@ class StateEstimator {
   void reset();
 
   // One tick. A measurement with non-finite joint values leaves the filters untouched and
-  // repeats the last state with valid = false; an invalid IMU sample keeps the last pitch.
+  // repeats the last state with valid = false, and the next step spans the skipped time too;
+  // an invalid IMU sample keeps the last pitch.
   void step(const ExoMeasurement& measurement, double dt, ExoState& out);
 
  private:
@@ -113,6 +114,7 @@ class StateEstimator {
   double pitch_torque_ = 0.0;  // the wearer's, on the backpack (Kalman method)
   bool primed_ = false;
   ExoState last_;
+  double skipped_ = 0.0;  // s of steps skipped for a missing value, added to the next one
 };
 
 }  // namespace exodyad::control

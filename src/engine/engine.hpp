@@ -252,7 +252,6 @@ class Engine {
   std::array<control::ExoMeasurement, kExos> measurement_{};
   std::array<control::ExoState, kExos> state_{};
   std::array<bool, kExos> held_{};
-  std::array<double, kExos> unestimated_{};  // s since the estimator's last step (PDOs lost)
   std::array<coupling::CouplingInput, kExos> coupling_in_{};
   coupling::CouplingOutput coupling_out_{};
   bool coupling_active_ = false;

@@ -74,16 +74,8 @@ void Engine::measure(int i) {
     m.imu_gyro.setConstant(kNaN);
   }
   control::ExoState& s = state_[i];
-  // A measurement with a value missing leaves the estimator's filters untouched (it repeats its
-  // last state), so the next step must span every tick since the last one it took: stepped by
-  // one period after a lost frame, its Kalman filter would read the encoder's two periods of
-  // travel as one, a spurious acceleration of about qd / dt (300 rad/s^2 at 1 rad/s) that WECC
-  // then pushed with, up to the torque limit and beyond the strain gauges' range.
-  const double dt = dt_ + unestimated_[i];
-  const bool finite =
-      m.q_joint.allFinite() && m.qd_joint.allFinite() && m.tau_strain.allFinite();
-  estimators_[i]->step(m, dt, s);
-  unestimated_[i] = finite ? 0.0 : dt;
+  // A measurement with a value missing is skipped by the estimator, whose next step spans it.
+  estimators_[i]->step(m, dt_, s);
   held_[i] = held;
   if (held) ++held_ticks_[i];
   supervisor_.check_estimate(i, s);

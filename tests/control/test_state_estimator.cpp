@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "control/state_estimator.hpp"
@@ -197,6 +198,30 @@ TEST_F(StateEstimation, BadSamplesAreFlaggedAndDoNotPoisonTheFilters) {
   EXPECT_NEAR(s.q[0], 0.1, 1e-12);  // the last good pitch
   est.step(m, -1.0, s);
   EXPECT_FALSE(s.valid);
+}
+
+// A lost sample (a PDO missing for a tick) is skipped, and the next step spans both periods:
+// joints turning at a constant 1 rad/s keep an acceleration estimate near zero across it. Were
+// the next step taken as one period, the encoder's two periods of travel would read as an
+// acceleration of about qd / dt = 333 rad/s^2 (the strain saturation of issue 11).
+TEST_F(StateEstimation, ALostSampleIsSpannedByTheNextStep) {
+  const double v = 1.0;
+  StateEstimator est(*model_, EstimatorConfig{});
+  ExoState s;
+  double worst_after = 0.0;
+  for (int k = 0; k < 400; ++k) {
+    const double t = k * kDt;
+    ExoMeasurement m = at_rest(Vec5(0.0, 0.1 + v * t, 0.3 + v * t, -0.1 + v * t, 0.2 + v * t),
+                               Vec4::Zero());
+    m.qd_joint = Vec4::Constant(v);
+    if (k == 300) m.q_joint[1] = std::nan("");  // the lost sample
+    est.step(m, kDt, s);
+    if (k > 300 && k <= 310)
+      worst_after = std::max(worst_after, s.qdd.tail<4>().cwiseAbs().maxCoeff());
+  }
+  // The true acceleration is zero; 1 rad/s^2 is well under what a wrongly timed step leaves even
+  // after the filter's impact gate (a sizeable part of qd / dt).
+  EXPECT_LT(worst_after, 1.0) << "worst |qdd| after the lost sample " << worst_after;
 }
 
 TEST_F(StateEstimation, RejectsBadConfigNamingTheField) {
