@@ -1,7 +1,6 @@
 #include "coupling/coupling.hpp"
 
 #include <algorithm>
-#include <cassert>
 #include <cmath>
 #include <stdexcept>
 
@@ -326,8 +325,10 @@ void Coupling::render(int u, const Vec5& raw, double dt, Vec5& tau, ChannelRepor
 
 void Coupling::step(const CouplingInput& a, const CouplingInput& b, double dt,
                     CouplingOutput& out) {
-  assert(dt > 0 && std::isfinite(dt));
-  out.input_fault = !finite(a) || !finite(b);
+  // A clock that did not advance gives no time to ramp or rate-limit by: the torques hold.
+  const bool dt_valid = dt > 0 && std::isfinite(dt);
+  if (!dt_valid) dt = 0;
+  out.input_fault = !dt_valid || !finite(a) || !finite(b);
   if (!out.input_fault && have_prev_) account_energy(a, b);
   out.ramping = advance_ramps(dt);
 

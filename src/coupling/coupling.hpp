@@ -52,7 +52,7 @@ struct CouplingOutput {
   double task_fade = 0;                                     // task-space factor in [0,1]
   model::Support task_stance = model::Support::LeftStance;  // stance of the task fade
   bool ramping = false;      // applied gains or the fade still moving toward the target
-  bool input_fault = false;  // a non-finite input: both torques ramp toward zero
+  bool input_fault = false;  // a non-finite input or a bad dt (see step())
   ChannelReport channel[2];  // [0] acts on A, [1] acts on B
 };
 
@@ -78,7 +78,9 @@ class Coupling {
   std::optional<model::Support> task_stance(const model::GaitState& a,
                                             const model::GaitState& b) const;
 
-  // dt > 0: the time since the previous step, s.
+  // dt: the time since the previous step, s. Inputs with a non-finite value, or a dt that is not
+  // > 0, are an input fault (out.input_fault): nothing is computed from them, the torques move
+  // toward zero at the rate limit (with a bad dt they hold), the energy accounting restarts.
   void step(const CouplingInput& a, const CouplingInput& b, double dt, CouplingOutput& out);
 
  private:

@@ -24,7 +24,7 @@ enum CouplingFlag : std::uint32_t {
   kSaturatedShift = 0,    // bits 0..4: component i of the desired tau_int clamped to its limit
   kRateLimitedShift = 8,  // bits 8..12: component i held to the per-tick rate bound
   kCouplingRamping = 1u << 16,     // applied gains or the task fade still moving to the target
-  kCouplingInputFault = 1u << 17,  // a non-finite coupling input: torques ramping to zero
+  kCouplingInputFault = 1u << 17,  // a non-finite coupling input or dt: see Coupling::step
 };
 
 struct TickRow {

@@ -17,6 +17,7 @@
 // g_q = T^T g_c, J_q = J_c T, Jdot_q qd = Jdot_c qd_c. The hanging dynamics is the sum of the
 // two leg chains' (the Lagrangian is a sum over bodies).
 #include <array>
+#include <cassert>
 #include <filesystem>
 #include <kdl/chain.hpp>
 #include <kdl/chaindynparam.hpp>
@@ -27,6 +28,7 @@
 #include <kdl/jntarray.hpp>
 #include <kdl/jntarrayvel.hpp>
 #include <kdl/jntspaceinertiamatrix.hpp>
+#include <limits>
 #include <vector>
 
 #include "model/model.hpp"
@@ -83,6 +85,15 @@ struct ChainWorkspace {
   KDL::Twist jdot_qd;
   std::vector<KDL::Frame> frames;  // tip frame of every segment, sized once
 };
+
+// A KDL solver fails only when a workspace does not fit its chain, and both are sized once, at
+// construction: an internal error, loud in a debug build, a refusal (NaN outputs) in every build.
+inline bool solved(int kdl_error) {
+  assert(kdl_error == KDL::SolverI::E_NOERROR && "KDL solver failed on a workspace of its chain");
+  return kdl_error == KDL::SolverI::E_NOERROR;
+}
+
+inline constexpr double kRefused = std::numeric_limits<double>::quiet_NaN();
 
 struct ModelData::Workspace {
   explicit Workspace(const ExoModel::Impl& impl);

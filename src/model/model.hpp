@@ -88,8 +88,8 @@ class ExoModel {
   std::unique_ptr<Impl> impl_;
 };
 
-// Per-thread workspace for one ExoModel (KDL solvers and arrays, preallocated). Use it only with
-// the model it was built for; the model must outlive it.
+// Per-thread workspace for one ExoModel (KDL solvers and arrays, preallocated). It serves only the
+// model it was built for (the functions below refuse any other); the model must outlive it.
 class ModelData {
  public:
   explicit ModelData(const ExoModel& model);
@@ -100,6 +100,8 @@ class ModelData {
   struct Workspace;
   Workspace& workspace() { return *ws_; }
   const ExoModel& model() const { return *model_; }
+  // Built for `model` and not moved from: what every function below checks first.
+  bool serves(const ExoModel& model) const { return model_ == &model && ws_ != nullptr; }
 
  private:
   const ExoModel* model_;
@@ -121,25 +123,31 @@ struct JointPositions {
   Vec2 hip, knee_L, knee_R, ankle_L, ankle_R, backpack_top;
 };
 
-// All of these: no allocation, no I/O; `data` must have been built for `model`.
-void compute_dynamics(const ExoModel& model, ModelData& data, Support support, const Vec5& q,
+// All of these: no allocation, no I/O, no exception (they run in the real-time tick), and they
+// return true. What they cannot compute from, they refuse the same way in every build: every
+// output is NaN and the result is false. That is a `data` that does not serve `model` (built for
+// another model, or moved from), a support a function has no chain for, and a failed KDL solver.
+// NaN is the value the layers above already treat as a fault (the coupling's input check, the
+// supervisor's non-finite torque check), so a caller in the tick need not test the result.
+bool compute_dynamics(const ExoModel& model, ModelData& data, Support support, const Vec5& q,
                       const Vec5& qd, Dynamics& out);
 // alpha * LeftStance + (1 - alpha) * RightStance, alpha clamped to [0,1] (NaN counts as 0).
-void compute_blended_dynamics(const ExoModel& model, ModelData& data, double alpha, const Vec5& q,
+bool compute_blended_dynamics(const ExoModel& model, ModelData& data, double alpha, const Vec5& q,
                               const Vec5& qd, Dynamics& out);
 // Swing ankle relative to the stance ankle, gravity-aligned axes. `stance` must be LeftStance or
-// RightStance (the swing ankle is the other one); Hanging throws std::invalid_argument.
-void swing_ankle(const ExoModel& model, ModelData& data, Support stance, const Vec5& q,
+// RightStance (the swing ankle is the other one); Hanging is refused.
+bool swing_ankle(const ExoModel& model, ModelData& data, Support stance, const Vec5& q,
                  const Vec5& qd, PointKinematics& out);
 // One ankle relative to the hip joint centre, gravity-aligned axes (the hip-centred frame of the
 // paper's visual feedback); depends on pitch and that leg's hip and knee only.
-void ankle_from_hip(const ExoModel& model, ModelData& data, Leg leg, const Vec5& q, const Vec5& qd,
+bool ankle_from_hip(const ExoModel& model, ModelData& data, Leg leg, const Vec5& q, const Vec5& qd,
                     PointKinematics& out);
 // In the frame of the given support: stance ankle at the origin, or the hip for Hanging.
-void joint_positions(const ExoModel& model, ModelData& data, Support support, const Vec5& q,
+bool joint_positions(const ExoModel& model, ModelData& data, Support support, const Vec5& q,
                      JointPositions& out);
 // Gravitational potential energy sum(m g y_com), J, in the frame of the support (stance ankle
-// or hip at y = 0). With 0.5 qd^T M qd it gives the mechanical energy (passivity checks).
+// or hip at y = 0); NaN when refused. With 0.5 qd^T M qd it gives the mechanical energy
+// (passivity checks).
 double potential_energy(const ExoModel& model, ModelData& data, Support support, const Vec5& q);
 
 }  // namespace exodyad::model

@@ -1,6 +1,7 @@
 // Joint-space laws (eq. 1 and its unidirectional forms, DESIGN.md) against hand-computed values.
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <random>
 
 #include "helpers.hpp"
@@ -188,13 +189,19 @@ TEST(JointCoupling, SaturatesPerJointAndReportsBits) {
   EXPECT_EQ(out.channel[1].saturated, (1u << 1) | (1u << 3));
 }
 
-TEST(JointCoupling, NonFiniteInputRampsTorquesDown) {
-  Coupling c(wide_limits());
+// The bidirectional joint coupling of kQA and kQB under a 100 Nm/s torque bound, settled (its
+// torques well away from zero): what an input fault interrupts.
+void settle(Coupling& c, CouplingOutput& out) {
   CouplingSettings s = joint(Direction::Bidirectional);
   s.max_torque_rate = 100;
   c.set_target(s);
-  CouplingOutput out;
   for (int n = 0; n < 2000; ++n) c.step(joint_input(kQA, kQdA), joint_input(kQB, kQdB), kDt, out);
+}
+
+TEST(JointCoupling, NonFiniteInputRampsTorquesDown) {
+  Coupling c(wide_limits());
+  CouplingOutput out;
+  settle(c, out);
   const Vec5 before = out.tau_a;
   ASSERT_GT(before.cwiseAbs().maxCoeff(), 1.0);
   Vec5 bad = kQA;
@@ -205,6 +212,27 @@ TEST(JointCoupling, NonFiniteInputRampsTorquesDown) {
   // One bounded step toward zero, not a jump.
   EXPECT_LE((out.tau_a - before).cwiseAbs().maxCoeff(), 100 * kDt + 1e-12);
   EXPECT_LT(out.tau_a.cwiseAbs().maxCoeff(), before.cwiseAbs().maxCoeff());
+}
+
+// A time step that is not positive (a clock that stood still or went back) or not a number gives
+// no time to rate-limit by: an input fault, and the torques hold, in a release build too (a
+// negative step moved them away from their target, past the rate bound).
+TEST(JointCoupling, BadTimeStepHoldsTorques) {
+  for (double dt : {0.0, -kDt, -1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    Coupling c(wide_limits());
+    CouplingOutput out;
+    settle(c, out);
+    const Vec5 before_a = out.tau_a, before_b = out.tau_b;
+    ASSERT_GT(before_a.cwiseAbs().maxCoeff(), 1.0);
+    c.step(joint_input(kQA, kQdA), joint_input(kQB, kQdB), dt, out);
+    EXPECT_TRUE(out.input_fault) << dt;
+    EXPECT_EQ(out.tau_a, before_a) << dt;
+    EXPECT_EQ(out.tau_b, before_b) << dt;
+    // The next good step goes on from there, within the bound.
+    c.step(joint_input(kQA, kQdA), joint_input(kQB, kQdB), kDt, out);
+    EXPECT_FALSE(out.input_fault) << dt;
+    EXPECT_LE((out.tau_a - before_a).cwiseAbs().maxCoeff(), 100 * kDt + 1e-12) << dt;
+  }
 }
 
 }  // namespace

@@ -4,7 +4,6 @@
 
 #include <cmath>
 #include <numbers>
-#include <stdexcept>
 
 #include "model/model.hpp"
 #include "model_fixture.hpp"
@@ -162,12 +161,6 @@ TEST_F(KinematicsTest, AnkleFromHipDependsOnOwnLegAndPitchOnly) {
   const JointPositions j = joints(Support::RightStance, q);
   EXPECT_LT((a.r - (j.ankle_L - j.hip)).norm(), 1e-12);
   EXPECT_LT((swing(Support::RightStance, q).r - j.ankle_L).norm(), 1e-12);
-}
-
-TEST_F(KinematicsTest, SwingAnkleNeedsASingleStance) {
-  PointKinematics k;
-  EXPECT_THROW(swing_ankle(*model, data, Support::Hanging, Vec5::Zero(), Vec5::Zero(), k),
-               std::invalid_argument);
 }
 
 }  // namespace
