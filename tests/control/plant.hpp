@@ -168,7 +168,10 @@ class Plant {
   }
 
   ExoMeasurement measure() {
-    std::normal_distribution<double> n(0.0, noise_scale);
+    // A unit normal, scaled: noise_scale may be 0 (no noise), which is no standard deviation
+    // std::normal_distribution accepts.
+    std::normal_distribution<double> unit;
+    const auto n = [&](std::mt19937_64& rng) { return noise_scale * unit(rng); };
     ExoMeasurement m;
     const SensorNoise& sn = sensor_noise;
     for (int j = 0; j < 4; ++j) {
