@@ -136,9 +136,10 @@ std::vector<std::string> drift(const CommandTree& tree, const ManPage& page) {
       problems.push_back("no '.Ss " + name + "' under DESCRIPTION");
       continue;
     }
-    const bool has_subcommands = std::any_of(tree.begin(), tree.end(), [&](const auto& t) {
-      return !path.empty() && t.first.rfind(path + " ", 0) == 0;
-    });
+    const std::string sub = path + " ";  // (clang 14 cannot capture a structured binding)
+    const bool has_subcommands =
+        !path.empty() && std::any_of(tree.begin(), tree.end(),
+                                     [&](const auto& t) { return t.first.rfind(sub, 0) == 0; });
     if (!path.empty() && !has_subcommands && page.synopsis.count(path) == 0)
       problems.push_back("SYNOPSIS lacks '.Cm " + path + "'");
     for (const std::string& o : options)
@@ -193,8 +194,8 @@ TEST(ManExodyad, HelpParser) {
       "  -w, --hw FILE  hardware description (default -x, not an option,\n"
       "                 -y neither, nor --z)\n      --imu-bus-a IF  long only\n"
       "  -q  short only\n  -h, --help     show this help and exit\n");
-  EXPECT_EQ(h.options, (std::set<std::string>{"-w", "--hw", "--in-usage", "--imu-bus-a", "-q",
-                                              "-h", "--help"}));
+  EXPECT_EQ(h.options, (std::set<std::string>{"-w", "--hw", "--in-usage", "--imu-bus-a", "-q", "-h",
+                                              "--help"}));
   EXPECT_EQ(h.commands, (std::vector<std::string>{"dump", "send"}));
 }
 
