@@ -300,6 +300,9 @@ void Engine::loop_main() {
     }
   }
   while (!stop_requested_.load(std::memory_order_acquire)) tick();
+  // What was queued before stop() comes first: a last change is applied (and logged as its
+  // source's), not refused by the abort below when stop() fell within a tick.
+  apply_commands(time_);
   // Orderly end: ramp the coupling out, stop both exos, then let the drives' states settle.
   begin_abort(time_, "the loop is stopping");
   const auto limit =

@@ -131,11 +131,12 @@ class Engine {
 
   // ---- real-time mode ----
   void start();  // launches the loop thread (start-up first if not done); idempotent
-  // Ramps the coupling down and stops both exos (bounded by supervisor.abort_ramp_timeout),
-  // then ends the loop thread. Idempotent. Afterwards the drives' heartbeat consumers stop them
-  // should anything still be enabled.
+  // Applies what was queued before it, then ramps the coupling down and stops both exos (bounded
+  // by supervisor.abort_ramp_timeout), then ends the loop thread. Idempotent. Afterwards the
+  // drives' heartbeat consumers stop them should anything still be enabled.
   void stop();
   bool running() const { return running_.load(std::memory_order_acquire); }
+  bool stop_requested() const { return stop_requested_.load(std::memory_order_acquire); }
 
   // ---- either mode ----
   double now() const;  // s since the session started, engine clock (the last tick's time)

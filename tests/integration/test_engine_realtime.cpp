@@ -4,6 +4,9 @@
 // commands, what was granted is reported, and stop() ramps down, stops both exos and joins.
 #include <gmock/gmock.h>
 
+#include <atomic>
+#include <thread>
+
 #include "engine_session.hpp"
 
 namespace exodyad::engine::testing {
@@ -50,6 +53,50 @@ TEST(EngineRealTime, StartsTicksAndStopsSafely) {
     for (int j = 0; j < 4; ++j)
       EXPECT_EQ(e.device(i).drive(j).state(), canopen::Cia402State::SwitchedOn);
   e.stop();  // idempotent
+}
+
+// A change queued just before stop() is applied, not refused by the orderly end's abort, however
+// the loop thread's ticks fall: here the loop is held inside a tick, past the tick's commands,
+// until stop() was called (the REPL's last "off" before the end of its input, logged as the
+// operator's change and not as refused).
+TEST(EngineRealTime, WhatWasQueuedBeforeStopIsApplied) {
+  struct HoldOneTick final : TickProbe {
+    const Engine* engine = nullptr;
+    std::atomic<bool> armed{false}, holding{false};
+    void after_read(int exo, devices::X2Reading& /*reading*/) override {
+      if (exo != 0 || !armed.exchange(false)) return;
+      holding.store(true);
+      while (!engine->stop_requested()) std::this_thread::yield();
+    }
+  } hold;
+  DyadConfig c = sim_config();
+  for (ExoConfig& e : c.exo) e.hw.strain_zeroing_time = 0.05;
+  c.realtime.priority = 0;
+  c.realtime.lock_memory = false;
+  // The held tick overruns, and so may a slow (sanitized, loaded) build: no overrun fault may
+  // refuse the change for its own reason.
+  c.supervisor.max_overruns = 31;
+  c.supervisor.overrun_window = 1e-6;
+  std::ostringstream out;
+  EngineOptions o;
+  o.clock = ClockKind::kRealTime;
+  o.out = &out;
+  o.probe = &hold;
+  auto engine = Engine::create(c, std::move(o));
+  Engine& e = *engine;
+  hold.engine = engine.get();
+  ASSERT_TRUE(e.start_up().ok) << out.str();
+  ASSERT_TRUE(e.enable_torque());
+  ASSERT_TRUE(e.wait_idle(1));
+  const Snapshot before = e.snapshot();
+
+  hold.armed.store(true);
+  while (!hold.holding.load()) std::this_thread::yield();
+  ASSERT_TRUE(e.set_coupling(joint_coupling(30, 4)));
+  e.stop();
+  const Snapshot after = e.snapshot();
+  EXPECT_EQ(after.commands_applied, before.commands_applied + 1);
+  EXPECT_EQ(after.commands_rejected, before.commands_rejected);
 }
 
 }  // namespace
