@@ -11,7 +11,13 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(EXODYAD_WERROR "Treat compiler warnings as errors (on in scripts/setup and CI)" OFF)
-option(EXODYAD_TESTS "Build tests and benchmarks" ON)
+option(EXODYAD_TESTS "Build the tests (and, by the three below, more)" ON)
+option(EXODYAD_BENCHMARKS "Build the benchmarks (tests/bench)" ON)
+option(EXODYAD_VCAN_TESTS "Build the vcan tests and their helper programs (tests/vcan)" ON)
+option(EXODYAD_FUZZ_REPLAY "Build the fuzz targets as seed-corpus replays (tests/fuzz)" ON)
+# scripts/test's sanitizer stages: "address,undefined" or "thread", for every target of the
+# project (the third-party libraries stay as Debian built them).
+set(EXODYAD_SANITIZE "" CACHE STRING "Sanitizers for -fsanitize= (empty: none)")
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -43,6 +49,14 @@ set_target_properties(civetweb::civetweb PROPERTIES
 add_library(exodyad_warnings INTERFACE)
 target_compile_options(exodyad_warnings INTERFACE -Wall -Wextra -Wpedantic
   $<$<BOOL:${EXODYAD_WERROR}>:-Werror>)
+
+if(EXODYAD_SANITIZE)
+  # Every report ends the process: UBSan does not recover, ASan and TSan stop at their first
+  # report by the options scripts/test sets (halt_on_error).
+  add_compile_options(-fsanitize=${EXODYAD_SANITIZE} -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${EXODYAD_SANITIZE})
+endif()
 
 include(GNUInstallDirs)
 set(EXODYAD_DATADIR "${CMAKE_INSTALL_FULL_DATADIR}/exodyad")

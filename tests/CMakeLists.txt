@@ -3,7 +3,10 @@ include(GoogleTest)
 # exodyad_add_test(NAME SOURCES ... LIBS ... [LABELS ...])
 # One GoogleTest binary; every TEST becomes a CTest test with the labels given
 # (default "unit"). The vcan label is run inside the QEMU guest by
-# scripts/vcan-test, never on the host.
+# scripts/vcan-test, never on the host. The label threads marks a binary whose tests run
+# threads of the project's own (the engine's loop, the session writer, the display server, the
+# simulated dyad in real time, the REPL during a run): the target threaded_tests builds them, and
+# scripts/test runs them under ThreadSanitizer.
 function(exodyad_add_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   if(NOT T_LABELS)
@@ -18,6 +21,20 @@ function(exodyad_add_test name)
     EXODYAD_BINARY_DIR="${PROJECT_BINARY_DIR}")
   gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABELS}"
                        DISCOVERY_TIMEOUT 60)
+  # The discovery script splits a list of labels into words (CMake 3.25): a second label is set
+  # by ctest after the discovered tests are known (the list of them is ${name}_TESTS).
+  list(LENGTH T_LABELS n)
+  if(n GREATER 1)
+    set(labels_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
+    file(WRITE ${labels_file}
+         "if(${name}_TESTS)\n"
+         "  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${T_LABELS}\")\n"
+         "endif()\n")
+    set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${labels_file})
+  endif()
+  if("threads" IN_LIST T_LABELS)
+    set_property(GLOBAL APPEND PROPERTY EXODYAD_THREADED_TESTS ${name})
+  endif()
 endfunction()
 
 # exodyad_add_benchmark(NAME SOURCES ... LIBS ...): Google Benchmark binary,
@@ -30,12 +47,22 @@ function(exodyad_add_benchmark name)
   set_property(GLOBAL APPEND PROPERTY EXODYAD_BENCHMARKS ${name})
 endfunction()
 
-foreach(dir can canopen model control coupling sim devices log analysis
-            engine script display cli integration vcan bench man fuzz)
+set(_dirs can canopen model control coupling sim devices log analysis engine script display cli
+          integration vcan man)
+if(EXODYAD_BENCHMARKS)
+  list(APPEND _dirs bench)
+endif()
+if(EXODYAD_FUZZ_REPLAY)
+  list(APPEND _dirs fuzz)
+endif()
+foreach(dir IN LISTS _dirs)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
 endforeach()
+
+get_property(_threaded GLOBAL PROPERTY EXODYAD_THREADED_TESTS)
+add_custom_target(threaded_tests DEPENDS ${_threaded})
 
 get_property(_benches GLOBAL PROPERTY EXODYAD_BENCHMARKS)
 if(_benches)

@@ -8,5 +8,5 @@ add_dependencies(test_analysis exodyad)
 if(TARGET exodyad::script AND TARGET exodyad::sim)
   exodyad_add_test(test_feedback_asymmetry SOURCES test_feedback_asymmetry.cpp
     LIBS exodyad::analysis exodyad::script
-    LABELS integration)
+    LABELS integration threads)
 endif()

@@ -1,7 +1,8 @@
 exodyad_add_test(test_can
   SOURCES test_bitload.cpp test_virtual_bus.cpp test_frame_text.cpp test_error_frame.cpp
           test_socketcan_bus.cpp
-  LIBS exodyad::can)
+  LIBS exodyad::can
+  LABELS unit threads)
 
 # Runs the exodyad binary (path under EXODYAD_BINARY_DIR): build it first.
 exodyad_add_test(test_can_cli SOURCES test_cli_bus.cpp)

@@ -3,7 +3,8 @@ exodyad_add_test(test_control_qp
   LIBS exodyad::control)
 exodyad_add_test(test_control_ipopt
   SOURCES test_ipopt_solver.cpp
-  LIBS exodyad::control Threads::Threads)
+  LIBS exodyad::control Threads::Threads
+  LABELS unit threads)
 exodyad_add_test(test_control_signals
   SOURCES test_signals.cpp test_gait_estimator.cpp test_kinematic_kalman.cpp
   LIBS exodyad::control)

@@ -19,7 +19,8 @@ target_compile_definitions(make_normative_reference PRIVATE
 exodyad_add_test(test_display_reference SOURCES test_reference.cpp test_messages.cpp
   LIBS exodyad::display exodyad_display_normative nlohmann_json::nlohmann_json)
 exodyad_add_test(test_display_server SOURCES test_display_server.cpp
-  LIBS exodyad::display exodyad_display_testutil nlohmann_json::nlohmann_json)
+  LIBS exodyad::display exodyad_display_testutil nlohmann_json::nlohmann_json
+  LABELS unit threads)
 # A real headless Chromium (Debian's chromium) loading the page: a few seconds.
 exodyad_add_test(test_display_browser SOURCES test_display_browser.cpp chromium_cdp.cpp
   LIBS exodyad::display exodyad_display_testutil nlohmann_json::nlohmann_json PNG::PNG

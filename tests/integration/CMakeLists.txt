@@ -3,12 +3,12 @@ exodyad_add_test(test_engine_integration
   SOURCES test_engine_startup.cpp test_engine_coupling.cpp test_engine_faults.cpp test_engine_determinism.cpp
           test_engine_realtime.cpp
   LIBS exodyad::engine
-  LABELS integration)
+  LABELS integration threads)
 # Fault injection (issue 11): every fault against the simulated dyad, stepped clock.
 exodyad_add_test(test_faults
   SOURCES test_faults.cpp
   LIBS exodyad::engine
-  LABELS integration)
+  LABELS integration threads)
 # SIGTERM of the engine process: the engine in a child process (test_faults_child) against the
 # in-process simulated dyad; the test signals it and reads the session folder it left.
 add_executable(test_faults_child test_faults_child.cpp)
@@ -16,5 +16,5 @@ target_link_libraries(test_faults_child PRIVATE exodyad::engine exodyad_warnings
 exodyad_add_test(test_faults_signals
   SOURCES test_faults_signals.cpp
   LIBS exodyad::engine exodyad_vcan_support
-  LABELS integration)
+  LABELS integration threads)
 add_dependencies(test_faults_signals test_faults_child)

@@ -1,3 +1,4 @@
 exodyad_add_test(test_log
   SOURCES test_sha256.cpp test_ring.cpp test_event.cpp test_csv.cpp test_session_writer.cpp
-  LIBS exodyad::log)
+  LIBS exodyad::log
+  LABELS unit threads)

@@ -8,7 +8,8 @@ exodyad_add_test(test_script
 
 # The hardware description as the engine's whole configuration, and the engine-backed host.
 exodyad_add_test(test_script_hw SOURCES test_hw_keys.cpp LIBS exodyad::script)
-exodyad_add_test(test_script_host SOURCES test_engine_host.cpp LIBS exodyad::script)
+exodyad_add_test(test_script_host SOURCES test_engine_host.cpp LIBS exodyad::script
+  LABELS unit threads)
 
 exodyad_add_test(test_script_cli SOURCES test_check_cli.cpp LIBS exodyad::script)
 add_dependencies(test_script_cli exodyad)
@@ -16,7 +17,7 @@ add_dependencies(test_script_cli exodyad)
 # `exodyad run`, the built binary: the paper's session (shortened) on the stepped clock, bad input,
 # Ctrl-C of a real-time run.
 exodyad_add_test(test_script_run_cli SOURCES test_run_cli.cpp LIBS exodyad::script
-  LABELS integration)
+  LABELS integration threads)
 add_dependencies(test_script_run_cli exodyad)
 
 exodyad_add_test(test_script_users SOURCES test_user_profiles.cpp LIBS exodyad::script)
@@ -25,6 +26,6 @@ exodyad_add_test(test_script_users SOURCES test_user_profiles.cpp LIBS exodyad::
 # pseudo-terminal and a pipe against the simulated dyad in real time (integration).
 exodyad_add_test(test_script_repl SOURCES test_repl.cpp LIBS exodyad::script)
 exodyad_add_test(test_script_repl_pty SOURCES test_repl_pty.cpp LIBS exodyad::script
-  LABELS integration)
+  LABELS integration threads)
 target_link_libraries(test_script_repl_pty PRIVATE util)
 add_dependencies(test_script_repl_pty exodyad)

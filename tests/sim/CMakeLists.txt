@@ -11,7 +11,8 @@ exodyad_add_test(test_sim_noalloc SOURCES test_noalloc.cpp LIBS exodyad::sim)
 # Part B (x2_nodes*, sim_dyad*): the CANopen nodes, the dyad runner and `exodyad sim`.
 exodyad_add_test(test_x2_nodes SOURCES test_x2_nodes.cpp test_x2_nodes_faults.cpp
   LIBS exodyad::sim exodyad::devices)
-exodyad_add_test(test_sim_dyad SOURCES test_sim_dyad.cpp LIBS exodyad::sim exodyad::devices)
+exodyad_add_test(test_sim_dyad SOURCES test_sim_dyad.cpp LIBS exodyad::sim exodyad::devices
+  LABELS unit threads)
 exodyad_add_test(test_sim_dyad_alloc SOURCES test_sim_dyad_alloc.cpp
   LIBS exodyad::sim exodyad::devices)
 exodyad_add_test(test_sim_cli SOURCES test_sim_cli.cpp)

@@ -14,6 +14,12 @@ target_compile_definitions(exodyad_vcan_support PRIVATE
 # Tests run the exodyad binary: building any vcan test builds it too.
 add_dependencies(exodyad_vcan_support exodyad)
 
+# The child-process support above is shared with the integration tests; the rest is the vcan
+# stage's only.
+if(NOT EXODYAD_VCAN_TESTS)
+  return()
+endif()
+
 exodyad_add_test(test_vcan_environment
   SOURCES test_vcan_environment.cpp
   LIBS exodyad_vcan_support
