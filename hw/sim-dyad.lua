@@ -2,7 +2,7 @@
 -- Two simulated X2s (src/sim) on in-process buses, worn by the paper's users A and B
 -- (Kucuktabak et al., ICORR 2023), walking on treadmills at 0.8 km/h. Every key left out keeps
 -- the engine's default (exodyad-hw(5) lists them), so this file configures exactly
--- engine::simulated_dyad_defaults(); tests/script holds it to that.
+-- engine::simulated_dyad_defaults(); tests/hardware holds it to that.
 return {
   name = "sim-dyad",
   description = "the built-in simulated dyad: the paper's users A and B in two simulated X2s",

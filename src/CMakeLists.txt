@@ -9,8 +9,8 @@ function(exodyad_add_layer name)
   target_link_libraries(exodyad_${name} PUBLIC ${L_DEPS} PRIVATE exodyad_warnings)
 endfunction()
 
-foreach(layer can canopen model control coupling sim devices log analysis
-              engine script display cli)
+foreach(layer can canopen model control coupling sim devices log analysis display
+              engine script hardware host repl cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/CMakeLists.txt)
     add_subdirectory(${layer})
   endif()

@@ -19,9 +19,9 @@
 
 #include "cli/command.hpp"
 #include "cli/run_support.hpp"
+#include "hardware/hardware.hpp"
+#include "host/engine_host.hpp"
 #include "log/csv.hpp"
-#include "script/engine_host.hpp"
-#include "script/hardware.hpp"
 #include "script/protocol_runner.hpp"
 #include "script/text.hpp"
 #include "script/virtual_host.hpp"

@@ -14,7 +14,7 @@
 #include "cli/command.hpp"
 #include "cli/run_support.hpp"
 #include "devices/x2_probe.hpp"
-#include "script/hardware.hpp"
+#include "hardware/hardware.hpp"
 #include "script/text.hpp"
 #include "sim/sim_dyad.hpp"
 

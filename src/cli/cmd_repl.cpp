@@ -1,7 +1,7 @@
 // exodyad repl [--hw FILE] [--out DIR] [--seed N] [--max-step X] [--history FILE]
 // The interactive REPL (issue 9): the engine on the dyad (the simulated one by default) on the
 // real-time clock, and a Lua prompt on this (the script) thread with the REPL's vocabulary
-// (script/repl.hpp). The session folder records everything as a run does; with no trial open,
+// (repl/repl.hpp). The session folder records everything as a run does; with no trial open,
 // the rows go to idle.csv and every change to events.csv.
 #include <getopt.h>
 #include <unistd.h>
@@ -15,10 +15,10 @@
 #include "cli/repl_during_run.hpp"
 #include "cli/run_support.hpp"
 #include "cli/session_watchdog.hpp"
-#include "script/repl.hpp"
-#include "script/repl_commands.hpp"
-#include "script/repl_line_reader.hpp"
-#include "script/repl_params.hpp"
+#include "repl/repl.hpp"
+#include "repl/repl_commands.hpp"
+#include "repl/repl_line_reader.hpp"
+#include "repl/repl_params.hpp"
 
 namespace exodyad::cli {
 namespace {

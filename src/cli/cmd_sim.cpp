@@ -25,8 +25,8 @@
 
 #include "can/socketcan_bus.hpp"
 #include "cli/command.hpp"
+#include "hardware/hardware.hpp"
 #include "model/model.hpp"
-#include "script/hardware.hpp"
 #include "sim/sim_dyad.hpp"
 
 namespace exodyad::cli {
@@ -89,7 +89,7 @@ bool parse_number(const char* text, double& out) {
 std::filesystem::path default_urdf() { return script::data_hw_dir() / "x2.urdf"; }
 
 // The dyad's description. A --hw FILE option will replace the X2Config of each exo from the
-// hardware description here (the script layer's loader); the channels stay the command line's.
+// hardware description here (the hardware layer's loader); the channels stay the command line's.
 sim::SimDyadConfig dyad_config(const SimOptions& o) {
   sim::SimDyadConfig c = sim::SimDyadConfig::defaults(o.urdf);
   c.seed = o.seed;

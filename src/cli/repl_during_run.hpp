@@ -7,9 +7,9 @@
 #include <memory>
 #include <string>
 
-#include "script/engine_host.hpp"
+#include "host/engine_host.hpp"
+#include "repl/repl.hpp"
 #include "script/protocol_runner.hpp"
-#include "script/repl.hpp"
 
 namespace exodyad::cli {
 

@@ -8,8 +8,8 @@
 #include <string>
 #include <string_view>
 
-#include "script/engine_host.hpp"
-#include "script/hardware.hpp"
+#include "hardware/hardware.hpp"
+#include "host/engine_host.hpp"
 #include "script/protocol_runner.hpp"
 
 namespace exodyad::cli {

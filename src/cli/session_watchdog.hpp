@@ -18,7 +18,7 @@
 #include <iosfwd>
 #include <thread>
 
-#include "script/engine_host.hpp"
+#include "host/engine_host.hpp"
 
 namespace exodyad::cli {
 

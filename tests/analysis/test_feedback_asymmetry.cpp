@@ -29,8 +29,8 @@
 
 #include "analysis/metrics.hpp"
 #include "analysis/session_reader.hpp"
-#include "script/engine_host.hpp"
-#include "script/hardware.hpp"
+#include "hardware/hardware.hpp"
+#include "host/engine_host.hpp"
 #include "script/protocol_runner.hpp"
 
 namespace exodyad::analysis {

@@ -6,6 +6,7 @@
 //   BM_SessionHardTrial: one 20 s trial of the paper's hard coupling (K 70, C 10) and a 5 s rest.
 //   BM_PapersSession: protocols/icorr2023.lua, 808.8 s of session time (prompts answered).
 #include <benchmark/benchmark.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <filesystem>
@@ -13,10 +14,8 @@
 #include <sstream>
 #include <string>
 
-#include <unistd.h>
-
-#include "script/engine_host.hpp"
-#include "script/hardware.hpp"
+#include "hardware/hardware.hpp"
+#include "host/engine_host.hpp"
 #include "script/protocol_runner.hpp"
 
 namespace {
@@ -47,8 +46,8 @@ double run_session(const fs::path& protocol, const fs::path& out, double& rows) 
 }
 
 void run_benchmark(benchmark::State& state, const fs::path& protocol) {
-  const fs::path out = fs::temp_directory_path() / ("exodyad_bench_session_" +
-                                                    std::to_string(::getpid()));
+  const fs::path out =
+      fs::temp_directory_path() / ("exodyad_bench_session_" + std::to_string(::getpid()));
   double session_s = 0, rows = 0;
   try {
     for (auto _ : state) session_s += run_session(protocol, out, rows);

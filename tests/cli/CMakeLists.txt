@@ -9,3 +9,17 @@ add_dependencies(test_cli_man exodyad)
 exodyad_add_test(test_cli_readme SOURCES test_readme.cpp LIBS exodyad::log LABELS integration
   RUN_SERIAL)
 add_dependencies(test_cli_readme exodyad)
+
+# The man pages' keys against the schemas: the protocol API, hardware descriptions, user profiles.
+exodyad_add_test(test_cli_man_keys SOURCES test_man_pages.cpp LIBS exodyad::hardware)
+
+# `exodyad check`, the built binary.
+exodyad_add_test(test_cli_check SOURCES test_check_cli.cpp)
+add_dependencies(test_cli_check exodyad)
+
+# `exodyad run`, the built binary: the paper's session (shortened) on the stepped clock, bad input,
+# Ctrl-C of a real-time run; a folder or a bus another run holds, a full disk, a closed stdout.
+exodyad_add_test(test_cli_run SOURCES test_run_cli.cpp test_run_cli_session.cpp
+  LIBS exodyad::host
+  LABELS integration threads)
+add_dependencies(test_cli_run exodyad)

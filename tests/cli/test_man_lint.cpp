@@ -42,8 +42,8 @@ TEST(ManLint, EveryPageRenders) {
 
 // The lint can fail: a page with a misspelt macro and an empty list gets messages.
 TEST(ManLint, FlagsABrokenPage) {
-  const std::filesystem::path bad =
-      std::filesystem::temp_directory_path() / ("exodyad-lint-" + std::to_string(::getpid()) + ".1");
+  const std::filesystem::path bad = std::filesystem::temp_directory_path() /
+                                    ("exodyad-lint-" + std::to_string(::getpid()) + ".1");
   {
     std::ofstream out(bad);
     out << ".Dd December 14, 2026\n.Dt BROKEN 1\n.Os\n.Sh NAME\n.Nm broken\n.Nd a test\n"

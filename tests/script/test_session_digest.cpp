@@ -14,9 +14,9 @@
 #include <sstream>
 #include <string>
 
+#include "hardware/hardware.hpp"
+#include "host/engine_host.hpp"
 #include "log/sha256.hpp"
-#include "script/engine_host.hpp"
-#include "script/hardware.hpp"
 #include "script/protocol_runner.hpp"
 #include "script_test_support.hpp"
 

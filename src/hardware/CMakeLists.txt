@@ -1,0 +1,8 @@
+# Hardware descriptions (hw/*.lua) and simulated users (hw/users/*.lua): Lua files read with the
+# script layer's schemas into the engine's whole configuration, engine::DyadConfig.
+exodyad_add_layer(hardware
+  SOURCES hardware.cpp hardware_schema.cpp user_profiles.cpp
+  DEPS exodyad::script exodyad::engine exodyad::devices exodyad::display exodyad::model
+       exodyad::sim)
+# Simulated users (hw/users/*.lua) are always available: the hardware layer brings the sim layer.
+target_compile_definitions(exodyad_hardware PUBLIC EXODYAD_SCRIPT_SIM_USERS=1)
