@@ -1,5 +1,5 @@
 // exodyad repl [--hw FILE] [--out DIR] [--seed N] [--max-step X] [--history FILE]
-// The interactive REPL (issue 9): the engine on the dyad (the simulated one by default) on the
+// The interactive REPL: the engine on the dyad (the simulated one by default) on the
 // real-time clock, and a Lua prompt on this (the script) thread with the REPL's vocabulary
 // (repl/repl.hpp). The session folder records everything as a run does; with no trial open,
 // the rows go to idle.csv and every change to events.csv.

@@ -3,7 +3,7 @@
 // Runs a protocol on the dyad (script::EngineHost over the engine): the protocol's checks on the
 // virtual clock first (nothing moves before they passed), then the session folder, start-up,
 // torque enabled explicitly, the protocol with a live status line, the session closed.
-// Issue 9 adds --repl here: the REPL shares the Lua thread and the host of steps 4-6.
+// --repl: the REPL shares the Lua thread and the host of steps 4-6.
 #include <getopt.h>
 #include <unistd.h>
 
@@ -76,7 +76,7 @@ int usage_error(const std::string& message) {
 struct RunArgs {
   std::string protocol, hw, out;
   bool fast = false, yes = false, quiet = false, no_display = false;
-  bool repl = false;  // --repl (issue 9)
+  bool repl = false;  // --repl
   std::optional<std::uint64_t> seed;
   display::DisplayOptions display;
 };

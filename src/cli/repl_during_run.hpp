@@ -1,5 +1,5 @@
 #pragma once
-// exodyad run PROTOCOL --repl (issue 9): the REPL on the protocol's own sandbox, on the script
+// exodyad run PROTOCOL --repl: the REPL on the protocol's own sandbox, on the script
 // thread, read while the protocol waits (EngineHost::set_wait_hook): no second thread touches
 // Lua. `quit`, Ctrl-D or SIGTERM at the prompt end the run as a first Ctrl-C does without the
 // REPL (the trial ramps out, exit status 130); Ctrl-C at the prompt follows the REPL's rule (it

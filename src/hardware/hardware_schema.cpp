@@ -1,6 +1,6 @@
 // Every key of a hardware description (hardware.hpp), in the order man/exodyad-hw.5 lists them.
 // Units are the files' (degrees, cm only where staff think in them; the drive and sensor units
-// of the X2 as X2-FACTS.md gives them); defaults are whatever the engine's structs hold.
+// of the X2 as docs/hardware.md gives them); defaults are whatever the engine's structs hold.
 #include <numbers>
 #include <tuple>
 
@@ -64,7 +64,7 @@ void segment(Reg<model::SegmentInertia>& r, bool required) {
 void model_overrides(Reg<model::ModelParameters>& r, bool payloads, bool rotor) {
   r.optional_number(
       "thigh_length", positive("m"), "the URDF's",
-      "hip-to-knee length, both legs (X2-FACTS: 0.37..0.40 m per device)",
+      "hip-to-knee length, both legs (0.37..0.40 m are in use across devices)",
       [](model::ModelParameters & p) -> auto& { return p.thigh_length; });
   r.optional_number(
       "shank_length", positive("m"), "the URDF's", "knee-to-ankle length, both legs",
@@ -82,7 +82,7 @@ void model_overrides(Reg<model::ModelParameters>& r, bool payloads, bool rotor) 
         [member](const P& p) -> const S* { return p.*member ? &*(p.*member) : nullptr; });
   };
   optional_segment("backpack", &P::backpack,
-                   "replaces the URDF's backpack inertia (all four keys; X2-FACTS: 10.3 kg)");
+                   "replaces the URDF's backpack inertia (all four keys; CORC's X2: 10.3 kg)");
   optional_segment("thigh", &P::thigh, "replaces the URDF's thigh inertia, both legs");
   optional_segment("shank", &P::shank, "replaces the URDF's shank and foot inertia, both legs");
   if (payloads) {
@@ -99,7 +99,7 @@ void model_overrides(Reg<model::ModelParameters>& r, bool payloads, bool rotor) 
   if (rotor)
     r.per(
         "rotor_inertia", kJoints, at_least("kg m^2", 0),
-        "reflected rotor inertia per joint, in WECC and the estimator (X2-FACTS: 1.9)",
+        "reflected rotor inertia per joint, in WECC and the estimator (CORC's X2: 1.9)",
         [](P & p) -> auto& { return p.rotor_inertia; });
 }
 

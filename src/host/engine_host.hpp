@@ -1,6 +1,6 @@
 #pragma once
-// The ProtocolHost over the real-time engine (issue 8): what `exodyad run` (and the REPL, issue
-// 9, on the same Lua thread and host) drives. It owns the session folder (log::SessionWriter)
+// The ProtocolHost over the real-time engine: what `exodyad run` (and the REPL, on the same Lua
+// thread and host) drives. It owns the session folder (log::SessionWriter)
 // and the engine; every call comes from the script thread.
 //
 // Clocks: stepped (--fast, the simulated dyad only): wait_until runs the engine's ticks in the
@@ -15,7 +15,7 @@
 // Nothing moves before begin_protocol(), which the protocol reaches only after it passed its dry
 // run (the caller runs it on a VirtualHost first).
 //
-// Visual feedback (issue 13): for a trial with feedback = {...}, the recorded reference
+// Visual feedback: for a trial with feedback = {...}, the recorded reference
 // (HardwareDescription::feedback_reference) is scaled once per trial (make_display_reference),
 // shown by the display server (started in start() when options.serve_display) and, on the
 // simulated dyad, given to the simulated user who sees it (sim::Walker::set_visual_reference,
@@ -130,7 +130,7 @@ class EngineHost final : public ProtocolHost {
   // An error of the protocol, written into events.csv (an Info event "error: ...").
   void log_error(const std::string& message);
 
-  // ---- the REPL (issue 9), on the script thread ----
+  // ---- the REPL, on the script thread ----
   // Called by wait_until in place of its sleep (real time: with the s it may take) or after
   // each stretch of ticks (stepped: with 0), so the REPL reads its input while a protocol
   // waits. Empty: sleep.
@@ -206,7 +206,7 @@ class EngineHost final : public ProtocolHost {
   std::string failure_;
   std::atomic<int> interrupts_{0};
   std::atomic<bool> finishing_{false}, abandoned_{false};
-  // The REPL's view (issue 9).
+  // The REPL's view.
   std::function<void(double)> wait_hook_;
   coupling::CouplingSettings coupling_target_;
   std::optional<SafetyLimits> protocol_limits_;

@@ -1,4 +1,4 @@
-// EngineHost's visual feedback (issue 13): the display server's FeedbackSource, read from the
+// EngineHost's visual feedback: the display server's FeedbackSource, read from the
 // engine's snapshot on the display thread, and the simulated user's copy of the displayed path.
 #include <atomic>
 #include <chrono>

@@ -1,5 +1,5 @@
 #pragma once
-// The interactive REPL (issue 9): a Lua prompt on the script thread next to a running engine,
+// The interactive REPL: a Lua prompt on the script thread next to a running engine,
 // with a small vocabulary for the common cases (repl_commands.hpp) and validated, ramped,
 // logged parameter changes (repl_params.hpp).
 //

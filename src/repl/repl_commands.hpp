@@ -1,5 +1,5 @@
 #pragma once
-// The REPL's command vocabulary (issue 9): a few words for the common cases on top of Lua. A
+// The REPL's command vocabulary: a few words for the common cases on top of Lua. A
 // line is a command only when it is exactly one of these forms; anything else is Lua (so
 // `state().A.angles_deg` or `set("hip.K", 40)` are Lua, and `state` alone is the command).
 #include <cstdint>

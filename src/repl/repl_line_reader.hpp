@@ -1,5 +1,5 @@
 #pragma once
-// How the REPL reads its input without blocking the script thread (issue 9): the thread polls
+// How the REPL reads its input without blocking the script thread: the thread polls
 // the input for at most a given time, between its other work (in `exodyad run --repl`, the
 // protocol's waits), and gets complete lines. On a terminal, libedit's callback interface
 // (rl_callback_handler_install / rl_callback_read_char, fed one character at a time when poll()

@@ -1,5 +1,5 @@
 #pragma once
-// The REPL's parameter changes (issue 9): `set hip.K 40` names one value of the coupling in the
+// The REPL's parameter changes: `set hip.K 40` names one value of the coupling in the
 // keys and units of the protocol language's joint{} and task{} constructors (exodyad-protocol(5)),
 // and plan_change() turns it into a new coupling target, checked exactly as a protocol's trial is
 // (check_coupling against the effective limits, then the coupling layer's own validate), plus

@@ -15,7 +15,7 @@ namespace exodyad::script {
 using model::Vec4;
 
 // Per actuated joint [hip_L, knee_L, hip_R, knee_R], the same for both exoskeletons. Built-in
-// values: X2-FACTS.md, "Limits used on the real device" (the code defaults, not the lab's looser
+// values: docs/hardware.md, "Limits" (CORC's code defaults, not the lab's looser
 // configured trips); a hardware description replaces them.
 struct SafetyLimits {
   Vec4 motor_torque = Vec4::Constant(70);  // Nm, |commanded motor torque| (CORC's default trip)

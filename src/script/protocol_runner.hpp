@@ -33,7 +33,7 @@ struct RunOptions {
   SandboxOptions sandbox;     // its `interrupted` is replaced by the host's cancelled()
   double poll_period = 0.01;  // s between checks of wait_cycles()
   // Called once the protocol's sandbox exists, before its chunk runs (the REPL of `exodyad run
-  // --repl` shares it: issue 9). The sandbox ends when run_protocol() returns.
+  // --repl` shares it). The sandbox ends when run_protocol() returns.
   std::function<void(Sandbox&)> on_sandbox;
 };
 

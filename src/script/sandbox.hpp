@@ -57,7 +57,7 @@ class Sandbox {
   void define_top(const char* name);  // pops the value on the stack top
   std::vector<std::string> global_names() const;
   // Pushes the table of the defined globals (raw, no strict metatable) on `thread`'s stack: the
-  // REPL's environment reads them through its own table (issue 9).
+  // REPL's environment reads them through its own table.
   void push_globals(lua_State* thread) const;
 
   // Loads a text chunk from `file` and pushes it as a function whose _ENV is the sandbox
@@ -81,7 +81,7 @@ class Sandbox {
   bool stopped() const { return !stop_reason_.empty(); }
   const std::string& stop_reason() const { return stop_reason_; }  // "file:line: runaway ..."
   // The REPL after an interrupted or runaway command: the stop is forgotten and the budget
-  // starts again; install_hook() again on the thread that was stopped (issue 9).
+  // starts again; install_hook() again on the thread that was stopped.
   void clear_stop();
 
   const SandboxOptions& options() const { return options_; }

@@ -16,7 +16,7 @@ class VirtualHost : public ProtocolHost {
   struct Options {
     SafetyLimits limits;
     // s between heel strikes of each user's left leg (the first at stride_time): 2.4 s is the
-    // stride of the paper's user A in the simulator (sim::UserProfile; X2-FACTS.md: 1.8..2.6 s at
+    // stride of the paper's user A in the simulator (sim::UserProfile; roughly 1.8..2.6 s at
     // 0.8 km/h); 0 = nobody walks.
     double stride_time = 2.4;
     double cancel_at = std::numeric_limits<double>::infinity();  // cancelled() from this time on

@@ -16,7 +16,7 @@ Outcome lint(const std::filesystem::path& page) {
 }
 
 TEST(ManLint, ThereArePages) {
-  // exodyad(1) and the four pages of issue 12 at least; an empty glob would pass everything.
+  // exodyad(1) and its four companion pages at least; an empty glob would pass everything.
   EXPECT_GE(man_pages().size(), 5u);
   EXPECT_TRUE(std::filesystem::is_regular_file(man_dir() / "exodyad.1"));
 }

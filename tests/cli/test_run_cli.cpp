@@ -1,4 +1,4 @@
-// `exodyad run` (issue 8), running the built binary: the paper's session (shortened) into a
+// `exodyad run`, running the built binary: the paper's session (shortened) into a
 // complete session folder on the stepped clock, bad input that exits 3 before anything exists or
 // moves, and Ctrl-C of a real-time run.
 #include <gtest/gtest.h>

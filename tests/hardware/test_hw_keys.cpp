@@ -1,4 +1,4 @@
-// Hardware descriptions as the engine's configuration (issue 8): every key of engine::DyadConfig,
+// Hardware descriptions as the engine's configuration: every key of engine::DyadConfig,
 // the shipped descriptions, the key-line locator, and bad descriptions with file:line.
 #include <gtest/gtest.h>
 
@@ -134,7 +134,8 @@ TEST(HardwareKeys, LabDyadIsTwoRealX2sOnFourChannels) {
   EXPECT_EQ(a.imu_interface, "can1");
   EXPECT_EQ(b.can_interface, "can2");
   EXPECT_EQ(b.imu_interface, "can3");
-  // X2-FACTS: hips +1, knees -1 at the drive; strain scales; master 80; torque trip 100 Nm.
+  // The defaults (docs/hardware.md): hips +1, knees -1 at the drive; strain scales; master 80;
+  // torque trip 100 Nm (the knee's sign is the open question of docs/hardware.md).
   EXPECT_EQ(a.drives[0].sign, 1);
   EXPECT_EQ(a.drives[1].sign, -1);
   EXPECT_EQ(b.drives[3].sign, -1);

@@ -1,4 +1,4 @@
-// The engine-backed ProtocolHost (issue 8): protocols against the simulated dyad on the stepped
+// The engine-backed ProtocolHost: protocols against the simulated dyad on the stepped
 // clock, judged by the session folder they leave (events.csv, one CSV per trial, session.json).
 #include <gtest/gtest.h>
 #include <unistd.h>
