@@ -4,5 +4,3 @@ exodyad_add_layer(hardware
   SOURCES hardware.cpp hardware_schema.cpp user_profiles.cpp
   DEPS exodyad::script exodyad::engine exodyad::devices exodyad::display exodyad::model
        exodyad::sim)
-# Simulated users (hw/users/*.lua) are always available: the hardware layer brings the sim layer.
-target_compile_definitions(exodyad_hardware PUBLIC EXODYAD_SCRIPT_SIM_USERS=1)

@@ -2,8 +2,6 @@
 // Simulated users (hw/users/*.lua): a table with the keys of sim::UserProfile, one per numeric
 // field of sim::user_profile_fields() (so a field the simulator adds is a key at once) plus name,
 // in the simulator's SI units; then UserProfile::validate().
-//
-// Built only with the sim layer (EXODYAD_SCRIPT_SIM_USERS).
 #include <filesystem>
 
 #include "script/sandbox.hpp"

@@ -12,14 +12,12 @@
 #include <string_view>
 #include <vector>
 
+#include "cli/man_support.hpp"
 #include "hardware/hardware.hpp"
+#include "hardware/user_profiles.hpp"
 #include "script/coupling_spec.hpp"
 #include "script/protocol_runner.hpp"
 #include "script/sandbox.hpp"
-#ifdef EXODYAD_SCRIPT_SIM_USERS
-#include "hardware/user_profiles.hpp"
-#endif
-#include "cli/man_support.hpp"
 #include "script/script_test_support.hpp"
 
 namespace exodyad::script {
@@ -176,9 +174,7 @@ TEST(ManPages, HardwarePageGivesEveryRealExoBound) {
 TEST(ManPages, HardwarePageDocumentsEveryKey) {
   const Page p = parse("exodyad-hw.5");
   expect_documented(p, "Keys", hardware_fields());
-#ifdef EXODYAD_SCRIPT_SIM_USERS
   expect_documented(p, "User", user_profile_schema().fields());
-#endif
 }
 
 }  // namespace
