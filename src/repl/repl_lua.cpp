@@ -14,14 +14,7 @@
 namespace exodyad::script {
 namespace {
 
-char kReplKey = 0;  // registry key of the Repl (light userdata)
-
-Repl& repl_of(lua_State* L) {
-  lua_rawgetp(L, LUA_REGISTRYINDEX, &kReplKey);
-  Repl* r = static_cast<Repl*>(lua_touserdata(L, -1));
-  lua_pop(L, 1);
-  return *r;
-}
+Repl& repl_of(lua_State* L) { return owner_of<Repl>(L); }
 
 void no_arguments(lua_State* L, const char* call) {
   if (lua_gettop(L) != 0) throw ScriptError(where(L, 1), std::string(call) + " takes no arguments");
@@ -325,7 +318,7 @@ Repl::Lua::Lua(Repl& r, EngineHost& host) : repl(r) {
   // limits cannot change while the loop thread runs).
   own_session->started = true;
   own_session->declared = true;
-  sandbox->owner = own_session.get();
+  set_owner(sandbox->state(), own_session.get());
   define_protocol_api(*sandbox);
   define_environment();
 }
@@ -336,8 +329,7 @@ Repl::Lua::Lua(Repl& r, Sandbox& protocol_sandbox) : repl(r), sandbox(&protocol_
 
 void Repl::Lua::define_environment() {
   lua_State* L = sandbox->state();
-  lua_pushlightuserdata(L, &repl);
-  lua_rawsetp(L, LUA_REGISTRYINDEX, &kReplKey);
+  set_owner(L, &repl);
   lua_newtable(L);  // the environment
   lua_newtable(L);  // its metatable
   lua_newtable(L);  // the REPL's functions

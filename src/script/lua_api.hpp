@@ -8,6 +8,7 @@ extern "C" {
 #include <lualib.h>
 }
 
+#include <stdexcept>
 #include <string>
 
 static_assert(LUA_VERSION_NUM == 504, "exodyad's script layer is written for Lua 5.4");
@@ -39,6 +40,29 @@ int guarded(lua_State* L) {
     return include_continuation(L, LUA_OK, base);
   }
   return result;
+}
+
+// The C++ object an API function works for (the protocol session, the REPL), one per type,
+// found from any thread of the state under a registry key of its own: the address of
+// kOwnerKey<Owner>. set_owner(L, nullptr) forgets it.
+template <class Owner>
+inline const char kOwnerKey = 0;
+
+template <class Owner>
+void set_owner(lua_State* L, Owner* owner) {
+  lua_pushlightuserdata(L, owner);
+  lua_rawsetp(L, LUA_REGISTRYINDEX, &kOwnerKey<Owner>);
+}
+
+// The owner set_owner() registered; throws std::logic_error if there is none (an API function
+// defined without its owner is a bug of the layer, not of the script).
+template <class Owner>
+Owner& owner_of(lua_State* L) {
+  lua_rawgetp(L, LUA_REGISTRYINDEX, &kOwnerKey<Owner>);
+  auto* owner = static_cast<Owner*>(lua_touserdata(L, -1));
+  lua_pop(L, 1);
+  if (owner == nullptr) throw std::logic_error("a Lua API function without its owner");
+  return *owner;
 }
 
 // "file:line" of the Lua function `level` frames up (1 = the caller of a C function), from the

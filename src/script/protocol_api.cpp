@@ -443,9 +443,7 @@ int wait_cycles_body(lua_State* L) {
 
 }  // namespace
 
-ProtocolSession& ProtocolSession::of(lua_State* L) {
-  return *static_cast<ProtocolSession*>(Sandbox::of(L).owner);
-}
+ProtocolSession& ProtocolSession::of(lua_State* L) { return owner_of<ProtocolSession>(L); }
 
 void ProtocolSession::start() {
   if (started) return;

@@ -279,7 +279,7 @@ RunResult run_protocol(const fs::path& file, ProtocolHost& host, const RunOption
     ProtocolSession session(sandbox, host, options, t);
     session.hardware = t.hardware;
     session.effective = t.hardware;
-    sandbox.owner = &session;
+    set_owner(sandbox.state(), &session);
     define_protocol_api(sandbox);
     if (options.on_sandbox) options.on_sandbox(sandbox);
     Scheduler scheduler(session, result);

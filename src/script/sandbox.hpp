@@ -85,7 +85,6 @@ class Sandbox {
   void clear_stop();
 
   const SandboxOptions& options() const { return options_; }
-  void* owner = nullptr;  // the protocol session using this sandbox, for the API functions
   // Set by the scheduler before resuming: the call that yielded raises it (file:line: reason).
   std::string pending_error;
 

@@ -1,10 +1,12 @@
 // The sandbox: what a protocol may and may not reach, strict globals, include confinement, the
-// instruction budget, the memory limit, determinism.
+// instruction budget, the memory limit, determinism; the owners API functions find.
 #include <gtest/gtest.h>
 
 #include <filesystem>
 
+#include "script/lua_api.hpp"
 #include "script/protocol_runner.hpp"
+#include "script/sandbox.hpp"
 #include "script/virtual_host.hpp"
 #include "script_test_support.hpp"
 
@@ -246,6 +248,31 @@ TEST(Include, ACycleIsStopped) {
   EXPECT_EQ(o.result.status, RunStatus::Error);
   EXPECT_NE(o.result.error.find("includes nested more than 16 deep"), std::string::npos)
       << o.result.error;
+}
+
+// The protocol session and the REPL share one state during `exodyad run --repl`: each is found
+// by its own type from any thread of the state, and an API function without its owner is an
+// error rather than a stray pointer.
+TEST(Owners, EachOwnerIsFoundByItsTypeFromEveryThread) {
+  struct Session {
+    int id = 1;
+  } session;
+  struct Prompt {
+    int id = 2;
+  } prompt;
+  Sandbox sandbox(".");
+  lua_State* L = sandbox.state();
+  EXPECT_THROW(owner_of<Session>(L), std::logic_error);
+  set_owner(L, &session);
+  EXPECT_THROW(owner_of<Prompt>(L), std::logic_error);
+  set_owner(L, &prompt);
+  lua_State* thread = lua_newthread(L);
+  EXPECT_EQ(&owner_of<Session>(thread), &session);
+  EXPECT_EQ(&owner_of<Prompt>(thread), &prompt);
+  lua_pop(L, 1);
+  set_owner<Session>(L, nullptr);
+  EXPECT_THROW(owner_of<Session>(L), std::logic_error);
+  EXPECT_EQ(owner_of<Prompt>(L).id, 2);
 }
 
 }  // namespace
