@@ -1,6 +1,5 @@
 #include "host/engine_host.hpp"
 
-#include <poll.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -20,18 +19,6 @@
 
 namespace exodyad::script {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double wall_seconds() {
-  return std::chrono::duration<double>(Clock::now().time_since_epoch()).count();
-}
-
-std::string fixed(double v, int decimals) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.*f", decimals, v);
-  return b;
-}
 
 log::CouplingGains gains_of(const coupling::Gains& g) {
   log::CouplingGains out;
@@ -74,20 +61,6 @@ static_assert(static_cast<int>(coupling::Space::Task) ==
               static_cast<int>(log::CouplingSpace::Task));
 static_assert(static_cast<int>(coupling::Direction::Asymmetric) ==
               static_cast<int>(log::CouplingDirection::Asymmetric));
-
-const char* contact_text(model::Contact c) {
-  switch (c) {
-    case model::Contact::Flying:
-      return "flying";
-    case model::Contact::LeftStance:
-      return "left stance";
-    case model::Contact::RightStance:
-      return "right stance";
-    case model::Contact::DoubleStance:
-      return "double stance";
-  }
-  return "?";
-}
 
 log::SessionConfig session_config(const HardwareDescription& hw, log::SessionConfig c) {
   log::SessionInfo& i = c.info;
@@ -154,18 +127,10 @@ std::filesystem::path bus_lock_path(std::string_view interface) {
   return std::filesystem::path(dir) / file;
 }
 
-std::string fault_names(std::uint32_t bits) {
-  std::string out;
-  for (int k = 0; k < engine::kFaultKinds; ++k)
-    if (bits & (1u << k)) {
-      if (!out.empty()) out += ", ";
-      out += engine::rule(static_cast<engine::FaultKind>(k)).name;
-    }
-  return out;
-}
-
 EngineHost::EngineHost(const HardwareDescription& hw, EngineHostOptions options)
-    : hw_(hw), options_(std::move(options)) {
+    : hw_(hw),
+      options_(std::move(options)),
+      terminal_(out(), options_.input_fd, options_.status, options_.status_period) {
   if (options_.clock == engine::ClockKind::kStepped && !hw_.dyad.simulated)
     throw std::invalid_argument(
         "the stepped clock (--fast) needs the simulated dyad: real exos run in real time");
@@ -434,38 +399,16 @@ std::optional<std::string> EngineHost::prompt(const std::string& text, bool wait
     log_event(log::EventKind::Answer, "(answered automatically: --yes)");
     return std::string();
   }
-  end_status_line();
-  out() << "\n>> " << printable(text, "   ") << "\n   [Enter: continue, 'abort': end the session] "
-        << std::flush;
-  const std::optional<std::string> answer = read_answer();
+  const std::optional<std::string> answer = terminal_.ask(text, [this] {
+    pulse();
+    return !cancelled();
+  });
   if (!answer || *answer == "abort") {
     log_event(log::EventKind::Answer, answer ? "abort" : "(no answer: input closed)");
     return std::nullopt;
   }
   log_event(log::EventKind::Answer, answer->empty() ? "(Enter)" : *answer);
   return answer;
-}
-
-// A line from input_fd without blocking the engine (its loop thread ticks on; in stepped mode
-// the simulated time simply waits) and without missing a Ctrl-C.
-std::optional<std::string> EngineHost::read_answer() {
-  std::string line;
-  for (;;) {
-    pulse();
-    if (cancelled()) return std::nullopt;
-    pollfd p{options_.input_fd, POLLIN, 0};
-    const int n = ::poll(&p, 1, 100);
-    if (n < 0 && errno != EINTR) return std::nullopt;
-    if (n <= 0) continue;
-    char c = 0;
-    const ssize_t got = ::read(options_.input_fd, &c, 1);
-    if (got < 0 && errno == EINTR) continue;
-    if (got <= 0) return std::nullopt;  // end of input
-    if (c == '\n') break;
-    if (c != '\r') line += c;
-  }
-  while (!line.empty() && (line.back() == ' ' || line.back() == '\t')) line.pop_back();
-  return line;
 }
 
 void EngineHost::mark(const std::string& label) {
@@ -507,60 +450,13 @@ std::string EngineHost::display_url() const {
 }
 
 std::string EngineHost::status_line() const {
-  const engine::Snapshot s = engine_->snapshot();
-  std::string line = "t " + fixed(s.time, 0) + " s | ";
-  if (s.trial != 0) {
-    line += "trial " + std::to_string(s.trial);
-    if (options_.planned_trials > 0) line += "/" + std::to_string(options_.planned_trials);
-    line += " " + std::string(s.trial_name) + ", " +
-            fixed(std::max(0.0, trial_duration_ - s.trial_time), 0) + " s left";
-  } else {
-    line += "between trials";
-  }
-  line += " | A " + std::string(contact_text(s.exo[0].gait.contact)) + ", B " +
-          contact_text(s.exo[1].gait.contact);
-  // The gains acting now: the larger of the two users' channels (a unidirectional coupling
-  // acts on one of them only).
-  const auto& a = s.exo[0];
-  const auto& b = s.exo[1];
-  const double k_hip = std::max(a.coupling_k[0], b.coupling_k[0]);
-  const double k_knee = std::max(a.coupling_k[1], b.coupling_k[1]);
-  const double task = std::max(a.task_k[1], b.task_k[1]);
-  if (task > 0) {
-    line += " | Ky " + fixed(task, 0) + " N/m";
-  } else {
-    line += " | K hip " + fixed(k_hip, 0) + ", knee " + fixed(k_knee, 0) + " Nm/rad";
-  }
-  const auto rms = [](const engine::ExoSnapshot& e) {
-    double m = 0;
-    for (double v : e.tau_int_rms) m = std::max(m, v);
-    return m;
-  };
-  line += " | tau_int RMS A " + fixed(rms(a), 1) + ", B " + fixed(rms(b), 1) + " Nm";
-  if (s.level != engine::Reaction::kNone) line += " | FAULT " + fault_names(s.faults);
-  return line;
+  return status_text(engine_->snapshot(), options_.planned_trials, trial_duration_);
 }
 
 void EngineHost::show_status(bool force) {
-  using S = EngineHostOptions::Status;
-  if (options_.status == S::kNone || !engine_->started_up()) return;
-  const double now = wall_seconds();
-  const double period = options_.status == S::kTerminal ? 0.2 : options_.status_period;
-  if (!force && now - last_status_wall_ < period) return;
-  if (force && options_.status == S::kLines && now - last_status_wall_ < 0.5) return;
-  last_status_wall_ = now;
-  if (options_.status == S::kTerminal) {
-    out() << "\r" << status_line() << "\x1b[K" << std::flush;
-    status_shown_ = true;
-  } else {
-    out() << status_line() << "\n" << std::flush;
-  }
+  if (engine_->started_up()) terminal_.show_status([this] { return status_line(); }, force);
 }
 
-void EngineHost::end_status_line() {
-  if (!status_shown_) return;
-  out() << "\n" << std::flush;
-  status_shown_ = false;
-}
+void EngineHost::end_status_line() { terminal_.end_status_line(); }
 
 }  // namespace exodyad::script

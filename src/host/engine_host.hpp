@@ -1,7 +1,8 @@
 #pragma once
 // The ProtocolHost over the real-time engine: what `exodyad run` (and the REPL, on the same Lua
-// thread and host) drives. It owns the session folder (log::SessionWriter)
-// and the engine; every call comes from the script thread.
+// thread and host) drives. It owns the session folder (log::SessionWriter) and the engine; every
+// call comes from the script thread. What the operator sees and answers (the status line, the
+// prompts) is drawn and read by its OperatorTerminal (operator_terminal.hpp).
 //
 // Clocks: stepped (--fast, the simulated dyad only): wait_until runs the engine's ticks in the
 // script thread, deterministic, as fast as they compute; real time: the engine's loop thread
@@ -40,6 +41,7 @@
 #include "display/display_server.hpp"
 #include "engine/engine.hpp"
 #include "hardware/hardware.hpp"
+#include "host/operator_terminal.hpp"
 #include "log/lock_file.hpp"
 #include "log/session_writer.hpp"
 #include "script/protocol_host.hpp"
@@ -59,10 +61,6 @@ class HostError : public std::runtime_error {
 // `exodyad sim`, takes none).
 std::filesystem::path bus_lock_path(std::string_view interface);
 
-// The names of the faults set in `faults` (engine::FaultKind bits), ", "-separated, as the
-// supervisor's table spells them ("estop, heartbeat_lost"); "" for none.
-std::string fault_names(std::uint32_t faults);
-
 struct EngineHostOptions {
   engine::ClockKind clock = engine::ClockKind::kStepped;
   // The session folder (out_dir or sessions_root) and its description; the host fills in the
@@ -72,7 +70,7 @@ struct EngineHostOptions {
   int input_fd = 0;             // where the operator's answers to prompts are read
   // The live status line: none, one updating line (a terminal), or a line every status_period s
   // of wall time.
-  enum class Status : std::uint8_t { kNone, kTerminal, kLines };
+  using Status = StatusMode;
   Status status = Status::kNone;
   double status_period = 5.0;
   int planned_trials = 0;  // for "trial 3/7" (0: unknown)
@@ -187,12 +185,10 @@ class EngineHost final : public ProtocolHost {
   void show_status(bool force);
   void end_status_line();
   std::ostream& out() const;
-  std::optional<std::string> read_answer();
-  void start_feedback(const TrialSpec& trial);
-  void stop_feedback();
 
   HardwareDescription hw_;
   EngineHostOptions options_;
+  OperatorTerminal terminal_;  // the status line and the prompts' answers (after options_)
   std::vector<std::unique_ptr<log::LockFile>> bus_locks_;  // released after the engine
   std::unique_ptr<log::SessionWriter> writer_;             // outlives the engine (declared first)
   std::unique_ptr<Feedback> feedback_;  // display source and the walker's mailbox
@@ -210,9 +206,6 @@ class EngineHost final : public ProtocolHost {
   std::function<void(double)> wait_hook_;
   coupling::CouplingSettings coupling_target_;
   std::optional<SafetyLimits> protocol_limits_;
-  // Status line (script thread).
-  bool status_shown_ = false;
-  double last_status_wall_ = -1e9;
 };
 
 }  // namespace exodyad::script
