@@ -16,7 +16,7 @@ Outcome lint(const std::filesystem::path& page) {
 }
 
 TEST(ManLint, ThereArePages) {
-  // exodyad(1) and the four pages of issue 12 at least; an empty glob would pass everything.
+  // exodyad(1) and its four companion pages at least; an empty glob would pass everything.
   EXPECT_GE(man_pages().size(), 5u);
   EXPECT_TRUE(std::filesystem::is_regular_file(man_dir() / "exodyad.1"));
 }
@@ -42,8 +42,8 @@ TEST(ManLint, EveryPageRenders) {
 
 // The lint can fail: a page with a misspelt macro and an empty list gets messages.
 TEST(ManLint, FlagsABrokenPage) {
-  const std::filesystem::path bad =
-      std::filesystem::temp_directory_path() / ("exodyad-lint-" + std::to_string(::getpid()) + ".1");
+  const std::filesystem::path bad = std::filesystem::temp_directory_path() /
+                                    ("exodyad-lint-" + std::to_string(::getpid()) + ".1");
   {
     std::ofstream out(bad);
     out << ".Dd December 14, 2026\n.Dt BROKEN 1\n.Os\n.Sh NAME\n.Nm broken\n.Nd a test\n"
