@@ -1,5 +1,6 @@
 exodyad_add_test(test_can
   SOURCES test_bitload.cpp test_virtual_bus.cpp test_frame_text.cpp test_error_frame.cpp
+          test_pcap_writer.cpp
           test_socketcan_bus.cpp
   LIBS exodyad::can
   LABELS unit threads)
