@@ -19,18 +19,7 @@ namespace cia402 = canopen::cia402;
 
 class Commissioning : public OneExo {
  protected:
-  void build_with(const X2Firmware& fw) {
-    match_sensors_to(hw, plant.sensors);
-    exo = std::make_unique<SimulatedExo>(plant, user);
-    nodes = std::make_unique<X2Nodes>(hw, *exo, clock, NodesMode::Lockstep, 11, fw);
-    nodes_main = main.attach(*nodes);
-    nodes_imu = imu.attach(nodes->imu());
-    nodes->connect(*nodes_main, nodes_imu.get());
-    master_main = main.open();
-    master_imu = imu.open();
-    dev = std::make_unique<devices::X2Device>(hw, *master_main, master_imu.get());
-    nodes->power_on(clock.now());
-  }
+  void build_with(const X2Firmware& fw) { build(fw); }
   std::string refused() {
     const devices::StartupResult r = dev->start_up(clock);
     EXPECT_FALSE(r.ok);

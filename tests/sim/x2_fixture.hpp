@@ -46,11 +46,14 @@ class OneExo : public ::testing::Test {
  protected:
   OneExo() { hw.name = "A"; }
 
-  // Builds both sides (call after adjusting hw / plant); the nodes power on.
-  void build() {
+  // Builds both sides (call after adjusting hw / plant); the nodes power on with `firmware`.
+  // `first`: a sink on the main bus ahead of the nodes, which sees a request before the answer
+  // its delivery causes (a recorder of the wire's order).
+  void build(const X2Firmware& firmware = {}, can::FrameSink* first = nullptr) {
     match_sensors_to(hw, plant.sensors);
     exo = std::make_unique<SimulatedExo>(plant, user);
-    nodes = std::make_unique<X2Nodes>(hw, *exo, clock, NodesMode::Lockstep, 11);
+    if (first) first_main = main.attach(*first);
+    nodes = std::make_unique<X2Nodes>(hw, *exo, clock, NodesMode::Lockstep, 11, firmware);
     nodes_main = main.attach(*nodes);
     nodes_imu = imu.attach(nodes->imu());
     nodes->connect(*nodes_main, nodes_imu.get());
@@ -99,7 +102,8 @@ class OneExo : public ::testing::Test {
   can::VirtualBus main{"x2-a"}, imu{"x2-a-imu"};
   std::unique_ptr<SimulatedExo> exo;
   std::unique_ptr<X2Nodes> nodes;
-  std::unique_ptr<can::VirtualBus::Endpoint> nodes_main, nodes_imu, master_main, master_imu;
+  std::unique_ptr<can::VirtualBus::Endpoint> first_main, nodes_main, nodes_imu, master_main,
+      master_imu;
   std::unique_ptr<devices::X2Device> dev;
 };
 
