@@ -1,7 +1,8 @@
 // exodyad sim: the simulated dyad as its own process on named CAN buses, in real time, so that
 // an engine in another process (or on another machine) can be tried against it.
 //   exodyad sim --bus-a IF --bus-b IF [--imu-bus-a IF] [--imu-bus-b IF] [--seed N]
-//               [--duration S] [--period MS] [--urdf FILE]
+//               [--duration S] [--period MS] [--urdf FILE] [--supported-modes MASK]
+//               [--abort-connection-option N] [--abort-connection-fixed]
 // Prints one "ready" line on stdout once the nodes are on the bus and a line for every change
 // of a drive's CiA 402 state (so that a test sees the drives fault by themselves when the engine
 // dies), then runs until SIGINT or SIGTERM (or --duration) and exits 0.
@@ -35,13 +36,18 @@ namespace {
 constexpr const char* kSimUsage =
     "usage: exodyad sim --bus-a IF --bus-b IF [--imu-bus-a IF] [--imu-bus-b IF]\n"
     "                   [--seed N] [--duration S] [--period MS] [--urdf FILE]\n"
+    "                   [--supported-modes MASK] [--abort-connection-option N]\n"
+    "                   [--abort-connection-fixed]\n"
     "\n"
     "Run the simulated dyad (the paper's users A and B in two simulated X2s) as CANopen\n"
     "slaves on SocketCAN interfaces, in real time: 4 drives (nodes 1..4), 4 strain gauges\n"
     "(17..20), 2 foot sensors (33, 34) and the handle (9) per exo on its bus, and the\n"
     "backpack IMU (raw CAN, Technaid) on its IMU bus or, without one, on the exo's bus.\n"
-    "The plants advance with the wall clock whether or not SYNCs arrive: an engine that\n"
-    "dies leaves drives that fault by themselves when their heartbeat consumer times out.\n"
+    "The nodes power on in the X2's factory state (the drives' own PDO mapping, no\n"
+    "heartbeat); the drive options below change what the drives are at power-on. The\n"
+    "plants advance with the wall clock whether or not SYNCs arrive: an engine that dies\n"
+    "leaves drives that react by themselves, as their 0x6007 says, when their heartbeat\n"
+    "consumer times out.\n"
     "\n"
     "Prints 'exodyad sim: ready ...' on stdout when the nodes have booted, then a line\n"
     "'exodyad sim: exo A: drive left hip (node 1): switched on -> fault' for every change\n"
@@ -57,6 +63,15 @@ constexpr const char* kSimUsage =
     "  -p, --period MS       control period of the plants in ms (default 3, the paper's\n"
     "                        333 Hz)\n"
     "  -u, --urdf FILE       the X2 model (default: hw/x2.urdf of the installation)\n"
+    "      --supported-modes MASK\n"
+    "                        every drive's 0x6502 supported drive modes, bit n-1 for\n"
+    "                        mode n (default 0x3ED; 0x1ED: no cyclic synchronous torque)\n"
+    "      --abort-connection-option N\n"
+    "                        every drive's 0x6007 at power-on, what it does when the\n"
+    "                        engine's heartbeat stops: 0 nothing, 1 fault (default),\n"
+    "                        2 disable voltage, 3 quick stop\n"
+    "      --abort-connection-fixed\n"
+    "                        0x6007 is read only (a drive whose reaction cannot be set)\n"
     "  -h, --help            show this help and exit\n"
     "\n"
     "exit status: 0 after a signal or --duration, 1 when a bus cannot be opened or the\n"
@@ -77,6 +92,7 @@ struct SimOptions {
   std::optional<double> duration;  // s
   double period_ms = 3.0;
   std::filesystem::path urdf;
+  sim::X2Firmware firmware;  // both exos' drives
 };
 
 bool parse_number(const char* text, double& out) {
@@ -94,6 +110,7 @@ sim::SimDyadConfig dyad_config(const SimOptions& o) {
   sim::SimDyadConfig c = sim::SimDyadConfig::defaults(o.urdf);
   c.seed = o.seed;
   c.control_period = o.period_ms / 1000.0;
+  c.firmware = {o.firmware, o.firmware};
   for (int i = 0; i < 2; ++i) {
     c.hw[i].can_interface = o.bus[i];
     const bool separate = !o.imu_bus[i].empty() && o.imu_bus[i] != o.bus[i];
@@ -106,7 +123,7 @@ sim::SimDyadConfig dyad_config(const SimOptions& o) {
 }  // namespace
 
 int run_sim(int argc, char** argv) {
-  enum { kImuA = 1000, kImuB };
+  enum { kImuA = 1000, kImuB, kModes, kAbortOption, kAbortFixed };
   static const option kLong[] = {
       {"bus-a", required_argument, nullptr, 'a'},
       {"bus-b", required_argument, nullptr, 'b'},
@@ -116,6 +133,9 @@ int run_sim(int argc, char** argv) {
       {"duration", required_argument, nullptr, 'd'},
       {"period", required_argument, nullptr, 'p'},
       {"urdf", required_argument, nullptr, 'u'},
+      {"supported-modes", required_argument, nullptr, kModes},
+      {"abort-connection-option", required_argument, nullptr, kAbortOption},
+      {"abort-connection-fixed", no_argument, nullptr, kAbortFixed},
       {"help", no_argument, nullptr, 'h'},
       {nullptr, 0, nullptr, 0},
   };
@@ -159,6 +179,27 @@ int run_sim(int argc, char** argv) {
         break;
       case 'u':
         o.urdf = optarg;
+        break;
+      case kModes: {
+        char* end = nullptr;
+        errno = 0;
+        const unsigned long m = std::strtoul(optarg, &end, 0);
+        if (end == optarg || *end != '\0' || errno != 0 || optarg[0] == '-' || m == 0 ||
+            m > 0xFFFFFFFFul)
+          return usage_error(
+              std::string("--supported-modes: must be a nonzero 32-bit mask (e.g. 0x1ED), got '") +
+              optarg + "'");
+        o.firmware.supported_modes = static_cast<std::uint32_t>(m);
+        break;
+      }
+      case kAbortOption:
+        if (!parse_number(optarg, v) || v != std::floor(v) || v < 0 || v > 3)
+          return usage_error(std::string("--abort-connection-option: must be 0, 1, 2 or 3, got '") +
+                             optarg + "'");
+        o.firmware.abort_connection_option = static_cast<std::int16_t>(v);
+        break;
+      case kAbortFixed:
+        o.firmware.abort_connection_writable = false;
         break;
       case 'h':
         std::fputs(kSimUsage, stdout);
@@ -216,8 +257,11 @@ int run_sim(int argc, char** argv) {
     where += (i ? ", exo " : "exo ") + h.name + " on " + h.can_interface + " (IMU on " +
              h.imu_interface + ")";
   }
-  std::printf("exodyad sim: ready: %s, seed %llu, period %g ms\n", where.c_str(),
-              static_cast<unsigned long long>(o.seed), o.period_ms);
+  std::printf(
+      "exodyad sim: ready: %s, seed %llu, period %g ms, drives: 0x6502 0x%08X, 0x6007 %d%s\n",
+      where.c_str(), static_cast<unsigned long long>(o.seed), o.period_ms,
+      unsigned{o.firmware.supported_modes}, int{o.firmware.abort_connection_option},
+      o.firmware.abort_connection_writable ? "" : " (read only)");
   std::fflush(stdout);
 
   // Drive states, polled (the nodes belong to the dyad's threads; drive_state() is atomic).

@@ -56,12 +56,29 @@ TEST(SimCli, UsageErrorsExitTwo) {
       {"--bus-a vcan0 --bus-b vcan1 --frobnicate", "unknown option '--frobnicate'"},
       {"--bus-a vcan0 --bus-b vcan1 extra", "unexpected argument 'extra'"},
       {"--bus-a", "option --bus-a needs an argument"},
+      {"--bus-a vcan0 --bus-b vcan1 --abort-connection-option 4",
+       "--abort-connection-option: must be 0, 1, 2 or 3, got '4'"},
+      {"--bus-a vcan0 --bus-b vcan1 --abort-connection-option 1.5",
+       "--abort-connection-option: must be 0, 1, 2 or 3, got '1.5'"},
+      {"--bus-a vcan0 --bus-b vcan1 --supported-modes 0",
+       "--supported-modes: must be a nonzero 32-bit mask (e.g. 0x1ED), got '0'"},
+      {"--bus-a vcan0 --bus-b vcan1 --supported-modes 0x100000000",
+       "--supported-modes: must be a nonzero 32-bit mask (e.g. 0x1ED), got '0x100000000'"},
   };
   for (const Case& c : cases) {
     const Outcome r = run(c.args);
     EXPECT_EQ(r.status, 2) << c.args;
     EXPECT_THAT(r.out, HasSubstr(c.message)) << c.args;
   }
+}
+
+// The drive firmware options parse (the bus is what fails); what they do is the vcan stage's.
+TEST(SimCli, DriveFirmwareOptionsAreAccepted) {
+  const Outcome r =
+      run("--bus-a exodyad-no-such0 --bus-b exodyad-no-such1 --supported-modes 0x1ED "
+          "--abort-connection-option 0 --abort-connection-fixed");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("exodyad-no-such0"));
 }
 
 TEST(SimCli, AMissingInterfaceExitsOneAndNamesIt) {
