@@ -64,3 +64,10 @@ exodyad_add_test(test_vcan_faults
   LIBS exodyad::devices exodyad_vcan_support
   LABELS vcan)
 add_dependencies(test_vcan_faults vcan_engine)
+
+# Commissioning (probe, the lab's drive set-up at 333 Hz, 0x6007): `exodyad sim` in its factory
+# state against `exodyad probe` and `exodyad run` in other processes.
+exodyad_add_test(test_vcan_commissioning
+  SOURCES test_vcan_commissioning.cpp
+  LIBS exodyad_vcan_support
+  LABELS vcan)
