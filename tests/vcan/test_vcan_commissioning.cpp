@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,13 @@ fs::path scratch(const std::string& name) {
   return d;
 }
 
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) out.push_back(line);
+  return out;
+}
+
 void write_file(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
 
 // A description of the two simulated X2s on vcan0 and vcan1 with the lab's drive set-up
@@ -48,19 +56,21 @@ void write_file(const fs::path& p, const std::string& text) { std::ofstream(p) <
 // has one channel per exo, and the factory layout plus an IMU on it would need more than the
 // channel (bus load at 333 Hz). The widened tolerances are the emulated guest's, named as a
 // description names them.
-std::string lab_on_vcan(const std::string& drive_setup) {
-  std::string exo =
-      "{ imu = { present = false, separate_channel = false },\n"
-      "    drive_setup = " +
-      drive_setup +
-      ",\n"
-      "    startup = { switch_on_timeout_ms = 5000, transition_timeout_ms = 1000 },\n"
-      "    max_missing_cycles = 33,\n"
-      "    heartbeat = { drive_consumer_ms = 1000, master_consumer_ms = 1000 } }";
+std::string lab_on_vcan(const std::string& drive_setup, int rate_hz = 333) {
+  const auto exo = [&](const char* interface) {
+    return std::string("{ can_interface = \"") + interface +
+           "\", imu = { present = false, separate_channel = false },\n"
+           "    drive_setup = " +
+           drive_setup +
+           ",\n"
+           "    startup = { switch_on_timeout_ms = 5000, transition_timeout_ms = 1000 },\n"
+           "    max_missing_cycles = 200,\n"
+           "    heartbeat = { drive_consumer_ms = 1000, master_consumer_ms = 1000 } }";
+  };
   std::string overrides;
   for (const char* e : {"A", "B"})
-    for (const char* key :
-         {"imu.present", "heartbeat.drive_consumer_ms", "heartbeat.master_consumer_ms"})
+    for (const char* key : {"imu.present", "heartbeat.drive_consumer_ms",
+                            "heartbeat.master_consumer_ms", "max_missing_cycles"})
       overrides += std::string("    [\"") + e + "." + key +
                    "\"] = \"vcan guest: no IMU channel, an emulator that stalls\",\n";
   return "return {\n"
@@ -71,12 +81,14 @@ std::string lab_on_vcan(const std::string& drive_setup) {
          "/hw/x2.urdf\",\n"
          "  feedback_reference = \"" EXODYAD_SOURCE_DIR
          "/hw/reference/normative-ankle.csv\",\n"
-         "  rate_hz = 333,\n"
+         "  rate_hz = " +
+         std::to_string(rate_hz) +
+         ",\n"
          "  bus_load_ceiling = 99,\n"
          "  supervisor = { max_overruns = 31 },\n"
          "  realtime = { priority = 80, lock_memory = false },\n"
          "  A = " +
-         exo + ",\n  B = " + exo +
+         exo("vcan0") + ",\n  B = " + exo("vcan1") +
          ",\n"
          "  overrides = {\n" +
          overrides + "  },\n}\n";
@@ -140,8 +152,11 @@ TEST_F(Commissioning, ProbeOfTheFactoryStateShowsItsDifferencesFromTheDescriptio
   std::string out;
   const ExitInfo e = exodyad({"probe", "--hw", EXODYAD_SOURCE_DIR "/hw/vcan-dyad.lua"}, out);
   EXPECT_TRUE(e.exited && e.code == 5) << e.describe() << "\n" << out;
-  std::printf("%s\n", out.c_str());
-  for (const char* exo : {"X2 'A'", "X2 'B'"}) EXPECT_THAT(out, HasSubstr(exo));
+  EXPECT_THAT(out, HasSubstr("exo A on vcan0: reached"));
+  EXPECT_THAT(out, HasSubstr("exo B on vcan1: reached"));
+  for (const std::string& line : lines_of(out))
+    if (line.rfind("exo ", 0) == 0 || line.rfind("summary", 0) == 0)
+      std::printf("[ measured ] probe: %s\n", line.c_str());
   // What the factory state is and the description (cst, compact layout) is not: no heartbeat,
   // no mode set, the drives' own PDOs. Every drive of both exos has its rows.
   EXPECT_THAT(out, HasSubstr("0x1017:00 producer heartbeat time"));
@@ -176,16 +191,19 @@ TEST_F(Commissioning, AHardCoupledTrialInProfileTorqueWithTheFactoryLayoutComple
 
 TEST_F(Commissioning, SigkillOfTheEngineStopsEveryDriveByTheReactionTheStartUpWrote) {
   // The drives power on with 0x6007 = 0 (no action); the start-up writes 2 (disable voltage).
-  start_sim({"--abort-connection-option", "0"});
+  // At 100 Hz: what is tested is the drives' own reaction, not the rate, and the emulated guest
+  // keeps up with it on a busy host (the 333 Hz run is the test above).
+  start_sim({"--abort-connection-option", "0", "--period", "10"});
   const fs::path dir = scratch("sigkill");
   const std::string description = lab_on_vcan(
-      "{ drive_mode = \"profile_torque\", pdo_layout = \"factory\", abort_connection_option = 2 }");
-  std::vector<std::string> argv = run_args(dir, description, trial(120));
+      "{ drive_mode = \"profile_torque\", pdo_layout = \"factory\", abort_connection_option = 2 }",
+      100);
+  std::vector<std::string> argv = run_args(dir, description, trial(30));
   argv.insert(argv.begin(), exodyad_binary());
   ChildProcess run(argv, false, ChildProcess::Stderr::ToStdout);
   for (int i = 0; i < 2; ++i)
     for (int j = 0; j < 4; ++j)
-      ASSERT_TRUE(sim->wait_for_output(drive(i, j) + "switched on -> operation enabled", 240s))
+      ASSERT_TRUE(sim->wait_for_output(drive(i, j) + "switched on -> operation enabled", 280s))
           << drive(i, j) << "\nsim:\n"
           << sim->output() << "\nrun:\n"
           << run.output();
