@@ -1,5 +1,5 @@
--- Two exos on Linux virtual CAN (VCAN-QEMU.md): `exodyad sim --bus-a vcan0 --bus-b vcan1` plays
--- the X2 nodes of both users in another process, and the engine drives them over the kernel's
+-- Two exos on Linux virtual CAN (docs/testing-vcan.md): `exodyad sim --bus-a vcan0 --bus-b vcan1`
+-- plays the X2 nodes of both users in another process, and the engine drives them over the kernel's
 -- vcan0 and vcan1 as it would two real X2s. Each backpack IMU shares its exo's channel (a vcan
 -- stage has no second pair of interfaces). Everything else keeps the engine's defaults, which
 -- are the X2's (CORC's configuration), which the simulator's nodes meet from their factory state.

@@ -9,13 +9,13 @@
   At q = 0 every link frame is parallel to the world frame (gravity along -z).
 
   Link frames: backpack and thighs at the hip axis, shanks at the knee axis, feet at the ankle.
-  The segment lengths here are defaults (X2-FACTS: thigh 0.39 m, shank 0.40 m); each device's
-  hardware description overrides lengths and inertias (model::ModelParameters) and adds the
+  The segment lengths here are defaults (CORC's x2 configuration: thigh 0.39 m, shank 0.40 m); each
+  device's hardware description overrides lengths and inertias (model::ModelParameters) and adds the
   user's body segments as payloads. Rotor inertia and friction are drive-side, not in this file.
 
   Only the inertial y moment (iyy) and the x/z position of the COM matter for the planar model;
   ixx and izz are set equal to iyy so the inertia stays physical. Masses, COMs and inertias:
-  CORC's X2 configuration, as summarised in X2-FACTS ("Model parameters").
+  CORC's X2 configuration (config/x2_params.yaml), lumped as docs/hardware.md shows.
 
   The names of links and joints are part of the model's interface (src/model/model.hpp):
   the loader requires exactly these elements and names them in its error messages.
@@ -33,7 +33,7 @@
   </joint>
 
   <!-- Backpack (trunk) link: 10.3 kg. COM 0.25 m up the trunk and 0.10 m behind it, and the
-       inertia of 0.2 kg m^2, are UNCERTAIN (X2-FACTS): per-device values override them. -->
+       inertia of 0.2 kg m^2, are UNCERTAIN (CORC: "todo"): per-device values override them. -->
   <link name="backpack">
     <inertial>
       <origin xyz="-0.10 0 0.25" rpy="0 0 0"/>
@@ -51,7 +51,7 @@
   </joint>
   <link name="backpack_top"/>
 
-  <!-- Left leg. Limits from X2-FACTS (hip -40..120 deg, knee 0..120 deg, 100 Nm torque trip,
+  <!-- Left leg. Limits from CORC (hip -40..120 deg, knee 0..120 deg, 100 Nm torque trip,
        4.5 rad/s velocity trip); the model does not use them. -->
   <joint name="left_hip" type="revolute">
     <parent link="backpack"/>

@@ -8,16 +8,16 @@ return {
   -- Body: not reported in the paper; a typical adult man (uncertain).
   height = 1.80,                -- m
   mass = 75.0,                  -- kg
-  -- Gait pattern: Winter's normal-speed hip and knee angles (X2-FACTS.md), unscaled.
-  stride_time = 2.4,            -- s; X2-FACTS: 1.8..2.6 s at 0.8 km/h, A the slower, longer steps
-  stance_fraction = 0.70,       -- of the cycle; X2-FACTS: 68..75 % near 0.2 m/s
+  -- Gait pattern: Winter's normal-speed hip and knee angles (Winter 2009), unscaled.
+  stride_time = 2.4,            -- s; roughly 1.8..2.6 s at 0.8 km/h, A the slower, longer steps
+  stance_fraction = 0.70,       -- of the cycle; roughly 68..75 % near 0.2 m/s
   stride_time_cv = 0.02,        -- 1; healthy adults 1..3 % (Hausdorff et al. 1996)
   hip_rom_scale = 1.0,          -- 1, of Winter's 40 deg hip range
   knee_rom_scale = 1.0,         -- 1, of Winter's 57 deg knee range
   hip_offset = 0.0,             -- rad
   knee_offset = 0.0,            -- rad
   trunk_lean = 0.0,             -- rad, backpack pitch kept (forward positive)
-  -- Joint impedance toward the pattern (X2-FACTS; van der Kooij et al. 2022 for the hip in swing).
+  -- Joint impedance toward the pattern (docs/hardware.md, Human reference data).
   hip_stiffness_swing = 50.0,   -- Nm/rad; 34..66
   hip_damping_swing = 3.25,     -- Nm s/rad; 1.9..4.6
   hip_stiffness_stance = 50.0,  -- Nm/rad; not published, the swing value (assumption)

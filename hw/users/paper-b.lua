@@ -11,16 +11,16 @@ return {
   -- Body: not reported in the paper; a typical adult man (uncertain).
   height = 1.75,                -- m; somewhat smaller (uncertain)
   mass = 70.0,                  -- kg (uncertain)
-  -- Gait pattern: Winter's normal-speed hip and knee angles (X2-FACTS.md), scaled and shifted.
-  stride_time = 2.0,            -- s; X2-FACTS: 1.8..2.6 s at 0.8 km/h, B the quicker steps
-  stance_fraction = 0.68,       -- of the cycle; X2-FACTS: 68..75 %, the quicker steps shorter
+  -- Gait pattern: Winter's normal-speed hip and knee angles (Winter 2009), scaled and shifted.
+  stride_time = 2.0,            -- s; roughly 1.8..2.6 s at 0.8 km/h, B the quicker steps
+  stance_fraction = 0.68,       -- of the cycle; roughly 68..75 %, the quicker steps shorter
   stride_time_cv = 0.02,        -- 1; healthy adults 1..3 % (Hausdorff et al. 1996)
   hip_rom_scale = 0.6,          -- 1: the smaller hip range (24 deg)
   knee_rom_scale = 0.6,         -- 1: the smaller knee range (34 deg)
   hip_offset = -0.17453292519943295,  -- rad (-10 deg): peak flexion about 17 deg below A's
   knee_offset = 0.20943951023931953,  -- rad (12 deg): lands on a knee 20 deg more flexed than A
   trunk_lean = 0.0,             -- rad, backpack pitch kept (forward positive)
-  -- Joint impedance toward the pattern (X2-FACTS; van der Kooij et al. 2022 for the hip in swing).
+  -- Joint impedance toward the pattern (docs/hardware.md, Human reference data).
   hip_stiffness_swing = 50.0,   -- Nm/rad; 34..66
   hip_damping_swing = 3.25,     -- Nm s/rad; 1.9..4.6
   hip_stiffness_stance = 50.0,  -- Nm/rad; not published, the swing value (assumption)

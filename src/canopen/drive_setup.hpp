@@ -15,8 +15,8 @@
 
 namespace exodyad::canopen {
 
-// Three frames per drive and tick (DESIGN.md "map compactly"; objects from
-// X2-FACTS): TPDO1 statusword + torque actual (4 bytes), TPDO2 position +
+// Three frames per drive and tick (docs/decisions.md; objects from CiA
+// 402): TPDO1 statusword + torque actual (4 bytes), TPDO2 position +
 // velocity actual (8 bytes), both on every SYNC; RPDO1 controlword + target
 // torque (4 bytes), type 0xFF as in CORC: applied on arrival, no extra period
 // of latency (use 1 to apply it at the next SYNC instead).

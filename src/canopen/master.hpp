@@ -30,7 +30,7 @@
 namespace exodyad::canopen {
 
 struct MasterConfig {
-  NodeId node_id = 80;                                         // X2-FACTS: CORC's master id
+  NodeId node_id = 80;                                         // CORC's master id (application.h)
   Duration heartbeat_period = std::chrono::milliseconds(100);  // 0: no heartbeat
   std::uint32_t sync_cob_id = cob::kSync;
   std::uint8_t sync_counter_overflow = 0;

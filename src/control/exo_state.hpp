@@ -1,6 +1,5 @@
 #pragma once
-// What control reads from one exoskeleton per tick and what its estimation produces
-// (CONTRACTS.md "control").
+// What control reads from one exoskeleton per tick and what its estimation produces.
 
 #include <Eigen/Geometry>
 

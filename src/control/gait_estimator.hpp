@@ -22,7 +22,7 @@ struct GaitConfig {
   double on_debounce = 0.005;  // s above contact_on before contact: two samples at 333 Hz,
                                // so a one-sample spike is no heel strike (0: the first sample)
   double off_debounce = 0.03;  // s below contact_off before the foot counts as lifted
-  double heel_strike_refractory = 0.3;  // s; a stride lasts about 1-2.6 s (X2-FACTS)
+  double heel_strike_refractory = 0.3;  // s; a stride lasts about 1-2.6 s (docs/hardware.md)
   // s; short, because the force share is smooth already, and a lagging stance factor blends the
   // wrong model into the estimate (30 ms made a closed-loop walking test unstable, 10 ms did not)
   double stance_factor_time_constant = 0.01;

@@ -3,7 +3,7 @@
 //
 // Conventions: the IMU quaternion rotates IMU-frame vectors into a world frame whose z axis points
 // up (against gravity); the gyro is the angular velocity in the IMU frame, rad/s. The backpack
-// frame is x forward, y to the wearer's left, z up along the trunk. pitch (CONTRACTS.md) is the
+// frame is x forward, y to the wearer's left, z up along the trunk. pitch (q[0]) is the
 // trunk angle from the gravity vertical in the sagittal plane, 0 upright, positive leaning
 // forward, i.e. a positive rotation about the backpack's left (y) axis. It is measured in the
 // sagittal plane, so it is independent of heading (yaw).

@@ -270,7 +270,7 @@ class IpoptCore {
       for (int j = 0; j < m_; ++j) y[j] = 0.0;
       status = QpStatus::kSolverError;
     }
-    // A failed solve poisons the next warm start (LIBRARY-NOTES.md): go cold after one.
+    // A failed solve poisons the next warm start (docs/libraries.md, Ipopt): go cold after one.
     have_warm_start_ = status == QpStatus::kOptimal;
     return status;
   }

@@ -1,7 +1,7 @@
 #pragma once
 // Ipopt as WECC's reference solver (the design card's solver), for tests and slow loops.
 //
-// Measured facts that shape it (LIBRARY-NOTES.md, Debian's Ipopt 3.11.9 + MUMPS): a warm solve of
+// Measured facts that shape it (docs/libraries.md, Debian's Ipopt 3.11.9 + MUMPS): a warm solve of
 // this problem takes about 1-3 ms (so it cannot be the 333 Hz in-loop solver), MUMPS is not
 // thread-safe (every Ipopt call in the process goes through one global mutex), a warm start after
 // a failed solve can return wrong answers (the next solve after a failure is cold), and declaring
@@ -30,7 +30,7 @@ struct IpoptOptions {
 std::mutex& ipopt_mutex();
 
 // Keeps glibc from returning memory to the kernel after each solve, which made MUMPS re-fault its
-// work arrays on every solve (LIBRARY-NOTES.md). Process-wide; call once at start-up if Ipopt is
+// work arrays on every solve (docs/libraries.md). Process-wide; call once at start-up if Ipopt is
 // used in a loop.
 void tune_allocator_for_ipopt();
 

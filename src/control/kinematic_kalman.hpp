@@ -5,7 +5,7 @@
 // every step (the covariance is propagated with the tick's own dt, so jitter is handled exactly).
 //
 // Why a Kalman filter instead of differentiating the drive velocity: the X2's encoder resolves
-// 6.3e-6 rad at the joint (250880 counts per 90 deg, X2-FACTS), a quantization noise of
+// 6.3e-6 rad at the joint (250880 counts per 90 deg), a quantization noise of
 // 1.8e-6 rad std, while the drive's velocity is noisy (~0.02 rad/s). Differentiated over a 3 ms
 // tick, the drive velocity gives ~9 rad/s^2 of acceleration noise per sample; the encoder angle's
 // second difference gives ~0.5 rad/s^2. The filter weighs both by their noise and adds a motion

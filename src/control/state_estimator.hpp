@@ -2,11 +2,11 @@
 // Per-exo estimation each tick: signal conditioning, backpack pitch, gait state, and the
 // interaction torque over the whole gait cycle.
 //
-// Interaction torque (the user on the exo, CONTRACTS.md): from the link dynamics,
+// Interaction torque (the user on the exo, docs/architecture.md): from the link dynamics,
 //     tau_int = M qdd + Cqd + g - S' tau_strain,
 // with the stance-blended model (alpha from the gait estimator; the hanging model while flying,
 // by default). This extends public CORC's tau_int = -S' tau_strain + g(q), valid only with both
-// feet off the ground (X2-FACTS.md).
+// feet off the ground (CORC X2Robot::updateInteractionForce).
 //
 // Kinematics, two methods:
 // - kKalman (default): KinematicKalman per coordinate on the encoder angle and the drive
@@ -57,7 +57,7 @@ enum class KinematicsMethod : std::uint8_t {
 // The defaults are the hardware description's (hw/*.lua) defaults; each with its reason.
 struct EstimatorConfig {
   KinematicsMethod kinematics = KinematicsMethod::kKalman;
-  // Joints: position 2e-5 rad, the encoder's quantization (250880 counts per 90 deg, X2-FACTS:
+  // Joints: position 2e-5 rad, the encoder's quantization (250880 counts per 90 deg:
   // 1.8e-6 rad std) plus the sampled angle's timing jitter (10 us at 2 rad/s); told a 2e-6 rad
   // encoder that really had 1e-4 rad of noise, the filter passed the noise into the command
   // (tests/control: 10 Nm per tick), while 2e-5 costs little when the encoder is exact.
@@ -66,7 +66,7 @@ struct EstimatorConfig {
   // simulated walk with the noisy sensors: 30 is a little more transparent (hips 6.9 instead of
   // 7.1 Nm RMS) for 3.7 instead of 2.1 Nm per tick of command change; 3 lags (hips 15 Nm).
   KinematicChannelNoise joint_noise{2e-5, 0.02, 10.0, 8.0};
-  // Pitch: 3e-3 rad for the IMU's orientation (the simulator's assumption; not in X2-FACTS),
+  // Pitch: 3e-3 rad for the IMU's orientation (the simulator's assumption; no public figure),
   // 0.01 rad/s for its gyro. Its acceleration enters only the wearer's backpack torque (above);
   // jerk density 10 as for the joints (in the walk: 3 lags, hips 11 Nm; 100 passes noise).
   KinematicChannelNoise pitch_noise{0.003, 0.01, 10.0, 8.0};

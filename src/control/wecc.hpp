@@ -7,7 +7,7 @@
 // The problem, per tick (q, qd, the estimated tau_int and the model's M, Cqd, g at this tick):
 //
 // Dynamics. Link side (what the strain gauges see): M qdd + Cqd + g = S' tau_joint + tau_int,
-// S = [0 | I4]. Drive side: tau_motor = tau_joint + J_r .* qdd_joint + friction (CONTRACTS.md).
+// S = [0 | I4]. Drive side: tau_motor = tau_joint + J_r .* qdd_joint + friction.
 // Eliminating tau_joint: (M + S' J_r S) qdd + Cqd + g = S' (tau_motor - friction) + tau_int.
 // The decision variable is u = tau_motor - f_ff, the motor torque without the friction
 // feed-forward f_ff (computed outside the optimization). If f_ff matches the friction, the
@@ -95,8 +95,8 @@ namespace exodyad::control {
 // The defaults are the hardware description's (hw/*.lua) defaults; each with its reason.
 struct JointLimits {
   // torque_max 70 Nm: CORC's code default for the X2, 30 % under the drives' configured 100 Nm
-  // trip (X2-FACTS), so that the command never trips a drive; above the rated 39 Nm continuous,
-  // which walking exceeds only in short peaks (the stance hip at heel strike).
+  // trip (docs/hardware.md, Limits), so that the command never trips a drive; above the rated 39 Nm
+  // continuous, which walking exceeds only in short peaks (the stance hip at heel strike).
   Vec4 torque_max = Vec4::Constant(70.0);  // Nm
   // torque_rate_max 4000 Nm/s (12 Nm per 3 ms tick): ours, a bound on what a wrong estimate can
   // do within one tick; walking through WECC needs ~2.5 Nm per tick RMS, with the noise.
@@ -105,12 +105,12 @@ struct JointLimits {
   // the knee's rotor (1.9 kg m^2) would need ~200 W to follow the wearer's fast extension: the
   // wearer then moves part of the rotor himself (the knee's interaction torque peaks there).
   Vec4 power_max = Vec4::Constant(95.0);  // W
-  // velocity_max 4.5 rad/s: the drives' configured trip (X2-FACTS; 3.0 is CORC's code default).
-  // The velocity row keeps WECC from driving a joint past it; a bound below the trip would brake
-  // the wearer's own knee extension at heel strike (the simulated user A alone reaches 5 rad/s),
-  // at 3.0 rad/s 640-1650 of 20,000 ticks of the simulated walk were infeasible.
+  // velocity_max 4.5 rad/s: the drives' configured trip (CORC's x2 configuration; 3.0 is its code
+  // default). The velocity row keeps WECC from driving a joint past it; a bound below the trip
+  // would brake the wearer's own knee extension at heel strike (the simulated user A alone reaches
+  // 5 rad/s), at 3.0 rad/s 640-1650 of 20,000 ticks of the simulated walk were infeasible.
   Vec4 velocity_max = Vec4::Constant(4.5);  // rad/s
-  // The X2's ranges (X2-FACTS): hip -40..120 deg, knee 0..120 deg.
+  // The X2's ranges (docs/hardware.md, Limits): hip -40..120 deg, knee 0..120 deg.
   Vec4 q_min = Vec4(-0.6981317007977318, 0.0, -0.6981317007977318, 0.0);  // rad
   Vec4 q_max = Vec4::Constant(2.0943951023931953);                        // rad
   // Infinite values disable a limit.
@@ -136,7 +136,7 @@ enum class TrackingMetric : std::uint8_t {
 
 struct WeccConfig {
   // The apparent inertia the wearer feels (kg m^2, pitch first): about 15 % of a 75 kg adult's
-  // leg about the hip (~2 kg m^2, Winter's segments in X2-FACTS) and 40 % of his shank and foot
+  // leg about the hip (~2 kg m^2, Winter's segments) and 40 % of his shank and foot
   // about the knee (~0.4), against the X2's 3.5 and 2.2 kg m^2 with the rotors. Smaller is more
   // transparent and leaves a stiff, light wearer less damping margin (above). The pitch's is
   // unused with the torque metric (its row is the wearer's).
@@ -146,8 +146,8 @@ struct WeccConfig {
   double regularization = 1e-4;       // lambda, in the objective's units (Nm^-2 for kTorque)
   Vec4 rotor_inertia = Vec4::Zero();  // kg m^2 per joint, reflected; normally the model's
   JointLimits limits;
-  // Half of CORC's identified friction (X2-FACTS), as the paper's "smaller control gains ... as
-  // a safety precaution": the values are per device and change with temperature, and
+  // Half of CORC's identified friction (docs/hardware.md), as the paper's "smaller control gains
+  // ... as a safety precaution": the values are per device and change with temperature, and
   // over-compensated friction is negative damping; the torque feedback takes a share of the
   // rest. With all of it, the wearer's knee extended faster into the range and velocity limits
   // (340 infeasible ticks per minute of the simulated walk instead of ~20).

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
-// Signs (DESIGN.md, CONTRACTS.md): tau_int is the torque the user applies to the exo; rendering it
-// the exo applies -tau_int to the user, so the user FEELS -tau_int.
+// Signs (docs/architecture.md, Conventions): tau_int is the torque the user applies to the exo;
+// rendering it the exo applies -tau_int to the user, so the user FEELS -tau_int.
 //
 // Joint space, eq. 1: the virtual spring between the users has the potential
 //   V = 1/2 e^T K e,  e = q_A - q_B - q0 (actuated joints).
@@ -23,7 +23,7 @@
 // same construction: each user feels -F at the swing ankle, pulling it toward the partner's
 // ankle (plus r0), through all five coordinates including the stance leg and the backpack.
 //
-// Unidirectional (paper, sec. "Unidirectional interaction"; DESIGN.md): the leader's tau is set
+// Unidirectional (paper, sec. "Unidirectional interaction"): the leader's tau is set
 // to zero. B follows A: tau_B = K (q_B - q_A + q0) + C (qd_B - qd_A) = component B of eq. 1. Here
 // every coupling is two channels of the same law, the channel on A rendering component A of the
 // bidirectional pair and the channel on B component B; bidirectional = both with equal gains.

@@ -19,7 +19,7 @@
 
 namespace exodyad::coupling {
 
-// One exo's state for one tick (CONTRACTS.md).
+// One exo's state for one tick.
 struct CouplingInput {
   Vec5 q = Vec5::Zero();   // [pitch, hip_L, knee_L, hip_R, knee_R], rad
   Vec5 qd = Vec5::Zero();  // rad/s

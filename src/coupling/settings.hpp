@@ -95,7 +95,7 @@ struct CouplingSettings {
 };
 
 struct CouplingLimits {
-  // Cooperative ranges: the paper's coupling UI (X2-FACTS.md, "The paper's coupling node").
+  // Cooperative ranges: the lab's coupling UI (docs/hardware.md, The paper's coupling).
   double joint_k_max = 100;       // Nm/rad
   double joint_c_max = 40;        // Nm s/rad
   double joint_q0_max = deg(30);  // |q0|, rad
@@ -110,7 +110,7 @@ struct CouplingLimits {
   double tank_capacity_max = 10;              // J
   double fade_time_max = 2;                   // s
   // Saturation of each desired tau_int component per exo, Nm: the joints at the X2's rated
-  // continuous torque (about 39 Nm, X2-FACTS.md), the backpack entry at two hips' worth.
+  // continuous torque (about 39 Nm = 0.319 Nm x 122.5), the backpack entry at two hips' worth.
   Vec5 torque_limit_a = (Vec5() << 78, 39, 39, 39, 39).finished();
   Vec5 torque_limit_b = (Vec5() << 78, 39, 39, 39, 39).finished();
 };

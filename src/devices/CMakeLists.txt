@@ -1,4 +1,4 @@
-# The X2 as seen over CANopen (issue 7 part B, used by the engine of issue 8): configuration,
+# The X2 as seen over CANopen (by the engine and the simulated dyad's nodes): configuration,
 # unit conversions shared with the simulated nodes, bus load, start-up and the tick path.
 exodyad_add_layer(devices
   SOURCES x2_config.cpp x2_layout.cpp technaid_imu.cpp bus_frames.cpp x2_device.cpp

@@ -2,8 +2,8 @@
 // The backpack IMU's raw CAN exchange (Technaid, not CANopen), one poll and one reply per tick,
 // shared by the master (X2Device) and the simulated responder (sim::X2Nodes).
 //
-// What is known (X2-FACTS; the public CORC driver's behaviour, used as facts): commands go to the
-// IMU's network id as one-byte frames (a mode letter, 's' stops the capture); the IMUs are
+// What is known (the public CORC driver's behaviour, used as facts; docs/hardware.md): commands go
+// to the IMU's network id as one-byte frames (a mode letter, 's' stops the capture); the IMUs are
 // polled with an EMPTY frame to the broadcast id 0x3F; each IMU replies on network id + 16 with
 // its data as consecutive float32 values split over as many 8-byte frames as needed. In the
 // quaternion + gyro mode ('K') that is 7 floats, 28 bytes, in 4 frames (8, 8, 8, 4 bytes):

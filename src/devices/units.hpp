@@ -1,7 +1,7 @@
 #pragma once
-// Conversions between SI (anatomical, CONTRACTS.md) and the X2's drive and sensor units, used by
-// BOTH sides of the bus: devices decodes what the nodes send, the simulated nodes encode with the
-// same functions, so the two cannot drift apart. Pure, no allocation, no state.
+// Conversions between SI (anatomical; docs/architecture.md) and the X2's drive and sensor units,
+// used by BOTH sides of the bus: devices decodes what the nodes send, the simulated nodes encode
+// with the same functions, so the two cannot drift apart. Pure, no allocation, no state.
 //
 // Encoding rounds to the nearest unit (half away from zero) and saturates to the wire type; a
 // non-finite value encodes as 0 (never as an arbitrary bit pattern on the bus).

@@ -1,12 +1,12 @@
 #pragma once
-// The part of a hardware description about one ExoMotus X2 (X2-FACTS.md): its CAN nodes, how
+// The part of a hardware description about one ExoMotus X2 (docs/hardware.md): its CAN nodes, how
 // the drives' counts map to anatomical joint angles, the sensors' calibration, the handle, the
 // backpack IMU, heartbeat supervision and the PDO layout. Plain data with checks; the script
 // layer fills it from hw/*.lua (one key per field, same names), the engine's devices
 // (X2Device) and the simulator's nodes (sim::X2Nodes) both read it, so the two sides of the bus
 // share one description.
 //
-// Joint order everywhere: [left hip, left knee, right hip, right knee] (CONTRACTS.md).
+// Joint order everywhere: [left hip, left knee, right hip, right knee].
 // Units: SI inside (rad, rad/s, Nm), drive and sensor units named in each field.
 #include <array>
 #include <cstdint>
@@ -29,7 +29,7 @@ inline constexpr int kButtons = 4;
 //   torque [Nm]  = sign * units * torque_unit()          (0x6071 target, 0x6077 actual)
 //   velocity     = sign * units * velocity_unit / counts_per_rad()   (0x606C)
 struct DriveMapping {
-  // X2-FACTS: 8192 counts per motor revolution x 122.5 gear ratio = 250880 counts per 90 deg.
+  // CORC X2Joint.h: 8192 counts per motor revolution x 122.5 gear ratio = 250880 counts per 90 deg.
   double encoder_counts_per_rev = 8192;  // counts per motor revolution
   double gear_ratio = 122.5;             // motor revolutions per joint revolution
   // +1: the drive's counts grow with anatomical flexion; -1 the opposite (current CORC: hips +1,
@@ -38,7 +38,7 @@ struct DriveMapping {
   std::int32_t offset_counts = 0;  // counts at anatomical zero (default 0)
   double velocity_unit = 0.1;      // counts/s per drive velocity unit (0x606C), default 0.1
   // Drive torque unit = 1/1000 of the rated motor torque, seen at the joint (x gear ratio):
-  // 0.319 Nm x 122.5 / 1000 = 0.0390775 Nm per unit (X2-FACTS).
+  // 0.319 Nm x 122.5 / 1000 = 0.0390775 Nm per unit (CORC X2Joint.h).
   double motor_rated_torque = 0.319;  // Nm at the motor, default 0.319
 
   double counts_per_rad() const {
@@ -47,7 +47,7 @@ struct DriveMapping {
   double torque_unit() const { return motor_rated_torque * gear_ratio / 1000.0; }  // Nm per unit
 };
 
-// Strain gauge of one joint: torque [Nm] = (raw - offset_raw) * scale (X2-FACTS). The sign of
+// Strain gauge of one joint: torque [Nm] = (raw - offset_raw) * scale (CORC). The sign of
 // `scale` makes the result anatomical: tau_strain is what the link receives from the drive.
 struct StrainGaugeCalibration {
   double offset_raw = 1500;  // raw units; default 1500, re-measured at start-up (zeroing)
@@ -55,7 +55,7 @@ struct StrainGaugeCalibration {
 };
 
 // The TPDO a sensor node (strain gauge, foot) sends, as the master configures it and expects
-// it. X2-FACTS: "TPDO 0x180+id, two int32, first one used". The objects the real Fourier nodes
+// it. CORC: TPDO 0x180 + id, two int32, the first one used. The objects the real Fourier nodes
 // map are not public: 0x6402 sub 1..2 (CiA 401 "read analogue input 32-bit") is this project's
 // assumption, and the simulated nodes use it.
 struct SensorPdo {
@@ -67,11 +67,11 @@ struct SensorPdo {
   std::uint16_t value_index = 0x6402;  // the two int32 values are sub 1 and 2; sub 1 is used
 };
 
-// Handle: node 9, TPDO 0x189 with 4 x 1 byte, a byte per button, nonzero = pressed (X2-FACTS).
+// Handle: node 9, TPDO 0x189 with 4 x 1 byte, a byte per button, nonzero = pressed (CORC).
 struct HandleConfig {
   bool present = true;  // false: no handle node on this exo (no dead-man, no e-stop)
   NodeId node = 9;
-  // Button order in the TPDO: red = 0, blue = 1, yellow = 2, green = 3 (X2-FACTS).
+  // Button order in the TPDO: red = 0, blue = 1, yellow = 2, green = 3 (CORC's ButtonColor).
   int dead_man_button = 3;             // green; -1 = no dead-man switch configured
   int estop_button = 0;                // red; -1 = no e-stop configured
   std::uint16_t value_index = 0x6000;  // assumption (CiA 401 "read input 8-bit"), subs 1..4
@@ -79,11 +79,11 @@ struct HandleConfig {
   std::uint8_t transmission_type = 1;  // as SensorPdo::transmission_type
 };
 
-// Backpack IMU (Technaid): raw CAN, not CANopen (X2-FACTS). The request/reply exchange per tick
-// is described in technaid_imu.hpp; its frame layout is an assumption to check on the device.
+// Backpack IMU (Technaid): raw CAN, not CANopen (CORC TechnaidIMU). The request/reply exchange per
+// tick is described in technaid_imu.hpp; its frame layout is an assumption to check on the device.
 struct ImuConfig {
   bool present = true;
-  // true: the IMU has its own CAN channel (the lab's setup, X2-FACTS), X2Device takes a second
+  // true: the IMU has its own CAN channel (the lab's setup), X2Device takes a second
   // Bus for it; false: it shares the drives' bus.
   bool separate_channel = true;
   std::uint16_t network_id = 1;      // the IMU's id; it replies on network_id + 16 (assumption: 1)
@@ -143,11 +143,11 @@ struct StartupTiming {
 struct X2Config {
   std::string name = "X2";  // for messages ("A", "B", "lab X2 #2")
   // CAN interfaces (for whoever opens the buses; X2Device takes Bus objects). The paper's lab:
-  // each exo used two channels, drives/sensors and IMU (X2-FACTS).
+  // each exo used two channels, drives/sensors and IMU.
   std::string can_interface = "can0";
   std::string imu_interface = "can1";
 
-  // Node ids (X2-FACTS).
+  // Node ids (CORC X2Robot.cpp; docs/hardware.md, Buses and nodes).
   NodeId master_node = 80;  // 80 in current CORC (100 in older versions)
   std::array<NodeId, kJoints> drive_nodes{1, 2, 3, 4};
   std::array<NodeId, kJoints> strain_nodes{17, 18, 19, 20};
@@ -156,17 +156,17 @@ struct X2Config {
   // Drives: hips +1, knees -1 (current CORC).
   std::array<DriveMapping, kJoints> drives = default_drives();
   // Drive torque limit written to 0x6072 at start-up (per mille of rated torque, rounded down),
-  // Nm at the joint; X2-FACTS: the torque trip is configured at 100 Nm. 0 = not written.
+  // Nm at the joint; the lab configures the torque trip at 100 Nm. 0 = not written.
   double drive_torque_limit = 100.0;
   // Quick stop option code (0x605A) written at start-up; -1 = the drive's default.
   int quick_stop_option = -1;
   DriveSetup drive_setup;
 
-  // Strain gauges: scales per joint (X2-FACTS), offsets re-measured at start-up.
+  // Strain gauges: scales per joint (CORC's x2 configuration), offsets re-measured at start-up.
   std::array<StrainGaugeCalibration, kJoints> strain{
       {{1500, -0.324}, {1500, -0.1326}, {1500, 0.326}, {1500, -0.137}}};
   SensorPdo strain_pdo;
-  // Strain-gauge zeroing at start-up: averaged over this long, unloaded (X2-FACTS: about 2 s);
+  // Strain-gauge zeroing at start-up: averaged over this long, unloaded (CORC: 2 s);
   // the engine converts it to cycles at its rate.
   double strain_zeroing_time = 2.0;  // s
 

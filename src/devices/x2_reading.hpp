@@ -59,7 +59,7 @@ struct X2Reading {
   bool estop_pressed = false;  // false when no e-stop is configured
 
   // Freshness. A slot whose frame did not arrive this cycle keeps its last value: the mask says
-  // which, and the engine must not use those silently (DESIGN.md).
+  // which, and the engine must not use those silently (docs/decisions.md, lost samples).
   std::uint32_t expected_mask = 0;  // bit per PdoSlot the configuration expects
   std::uint32_t missing_mask = 0;   // expected but not received this cycle
   std::array<std::uint32_t, kPdoSlots> consecutive_missing{};

@@ -1,4 +1,4 @@
-# The visual feedback display (issue 13): reference ankle trajectories, and an embedded
+# The visual feedback display: reference ankle trajectories, and an embedded
 # civetweb HTTP/WebSocket server that streams the user's ankle to a full-screen page.
 set(_web_files index.html display.js display.css)
 set(_web_paths "")

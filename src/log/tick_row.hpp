@@ -4,9 +4,9 @@
 // log ring without allocating; the writer thread turns it into one CSV line (log/csv.hpp, whose
 // column table is documented column by column in exodyad-logs(5)). All values in SI.
 //
-// Coordinates (CONTRACTS.md): q = [pitch, hip_L, knee_L, hip_R, knee_R], hip and knee flexion
-// positive; actuated joints (Vec4 order) = [hip_L, knee_L, hip_R, knee_R]. Planar vectors (x, y):
-// x forward, y up, gravity-aligned axes.
+// Coordinates (docs/architecture.md, Conventions): q = [pitch, hip_L, knee_L, hip_R, knee_R], hip
+// and knee flexion positive; actuated joints (Vec4 order) = [hip_L, knee_L, hip_R, knee_R]. Planar
+// vectors (x, y): x forward, y up, gravity-aligned axes.
 #include <array>
 #include <cstdint>
 #include <type_traits>

@@ -1,6 +1,6 @@
 #pragma once
 // The gait-state vocabulary shared by control (which estimates it), coupling, engine, log and
-// analysis (CONTRACTS.md).
+// analysis.
 #include <cstdint>
 
 #include "model/types.hpp"

@@ -2,9 +2,9 @@
 // Vocabulary of the model layer shared by every layer above it: fixed-size Eigen types for one
 // exoskeleton's 5 generalized coordinates, and the names of legs and supports.
 //
-// Coordinates (CONTRACTS.md): q = [pitch, hip_L, knee_L, hip_R, knee_R]. pitch is the backpack
-// angle from the gravity vertical, positive leaning forward; hip and knee flexion positive.
-// Sagittal plane: x forward, y up.
+// Coordinates (docs/architecture.md, Conventions): q = [pitch, hip_L, knee_L, hip_R, knee_R]. pitch
+// is the backpack angle from the gravity vertical, positive leaning forward; hip and knee flexion
+// positive. Sagittal plane: x forward, y up.
 #include <Eigen/Core>
 #include <cstdint>
 

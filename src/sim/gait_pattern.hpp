@@ -5,7 +5,7 @@
 //
 // The normative shape is a Fourier series fitted at construction to Winter's normal-speed
 // sagittal angles (Winter 2009, "Biomechanics and Motor Control of Human Movement", as tabulated
-// in X2-FACTS.md "Human gait reference data"). A user's pattern scales it about its mean (range of
+// in docs/hardware.md, "Human reference data"). A user's pattern scales it about its mean (range of
 // motion), shifts it (offset) and warps time so that toe-off falls at the user's stance fraction
 // while heel strike stays at leg phase 0 (and the other leg's heel strike at 0.5).
 #include <array>
@@ -42,10 +42,10 @@ class FourierSeries {
   std::array<double, kMaxHarmonics> a_{}, b_{};
 };
 
-// Winter's table (X2-FACTS.md): 0, 10, ..., 90 % of the cycle, degrees. 100 % equals 0 %.
+// Winter's table (approximate): 0, 10, ..., 90 % of the cycle, degrees. 100 % equals 0 %.
 inline constexpr std::array<double, 10> kWinterHipDeg = {30, 27, 18, 8, 0, -8, -2, 15, 28, 32};
 inline constexpr std::array<double, 10> kWinterKneeDeg = {3, 15, 16, 9, 5, 10, 38, 60, 48, 18};
-// Toe-off in Winter's normal-speed data (stance about 60 % of the cycle, X2-FACTS.md).
+// Toe-off in Winter's normal-speed data (stance about 60 % of the cycle).
 inline constexpr double kWinterToeOff = 0.6;
 // Harmonics fitted to Winter's 10 samples: the most a least-squares fit of 10 points supports
 // with both sine and cosine terms (H < N / 2).

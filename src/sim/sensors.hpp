@@ -1,13 +1,13 @@
 #pragma once
 // What one simulated X2 reports each control period, in SI with the imperfections of the real
-// sensors (X2-FACTS.md): drive encoders and velocities quantized in drive units, the drives'
+// sensors (docs/hardware.md): drive encoders and velocities quantized in drive units, the drives'
 // torque actual, strain gauges with noise, quantization and an offset error the engine must zero
 // at start-up, foot sensors in raw units, the backpack IMU with noise, the handle's buttons.
-// Part B (x2_nodes) turns these into CANopen objects with the hardware description's signs and
+// X2Nodes (x2_nodes.hpp) turns these into CANopen objects with the hardware description's signs and
 // scales; every quantized value here is an exact multiple of its drive unit.
 //
 // Signs are anatomical (flexion positive); the drive's own sign (knee flexion negative) is the
-// hardware description's, applied by part B.
+// hardware description's, applied by X2Nodes.
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
@@ -21,8 +21,8 @@ namespace exodyad::sim {
 using model::Vec4;
 using model::Vec5;
 
-// The handle's buttons (X2-FACTS: node 9, red = 0, blue = 1, yellow = 2, green = 3; green is
-// the dead-man switch, red the e-stop).
+// The handle's buttons (CORC FourierHandle: node 9, red = 0, blue = 1, yellow = 2, green = 3; green
+// is the dead-man switch, red the e-stop).
 enum class Button : std::uint8_t { Red = 0, Blue = 1, Yellow = 2, Green = 3 };
 
 struct SensorConfig {
@@ -32,9 +32,9 @@ struct SensorConfig {
   double velocity_noise = 0.002;  // rad/s, std of the drive's velocity estimate (uncertain)
   // Torque actual: 1/1000 of the rated 0.319 Nm x 122.5 = 39.08 Nm at the joint.
   double motor_torque_unit = 0.03908;  // Nm
-  // Strain gauges: torque = (raw - offset) x scale, |scale| per joint (X2-FACTS), so a reading
-  // is a multiple of |scale|. The true offset differs from the default 1500 raw by an error
-  // drawn per gauge from the seed, uniform within +-strain_offset_spread (Nm at the joint).
+  // Strain gauges: torque = (raw - offset) x scale, |scale| per joint (CORC's x2 configuration), so
+  // a reading is a multiple of |scale|. The true offset differs from the default 1500 raw by an
+  // error drawn per gauge from the seed, uniform within +-strain_offset_spread (Nm at the joint).
   Vec4 strain_resolution = Vec4(0.324, 0.1326, 0.326, 0.137);  // Nm per raw unit
   double strain_noise = 0.5;                                   // Nm, std (uncertain)
   double strain_offset_spread = 5.0;                           // Nm (uncertain)
@@ -83,8 +83,8 @@ class SensorModel {
 
   void sample(const SensedTruth& truth, SimulatedSensors& out);
 
-  // Fault injection (issue 11). A stuck gauge repeats its last reading; a saturated one reads
-  // +-strain_limit. Buttons default to: green (dead-man) held, the others released.
+  // Fault injection (exodyad-safety(7)). A stuck gauge repeats its last reading; a saturated one
+  // reads +-strain_limit. Buttons default to: green (dead-man) held, the others released.
   void set_gauge_fault(int joint, GaugeFault fault, bool positive = true);
   GaugeFault gauge_fault(int joint) const { return gauge_fault_[joint]; }
   void set_button(Button button, bool pressed) { buttons_[static_cast<int>(button)] = pressed; }

@@ -1,5 +1,5 @@
 #pragma once
-// The simulated dyad on CAN (issue 7 part B): two SimulatedExo with their users, each behind its
+// The simulated dyad on CAN: two SimulatedExo with their users, each behind its
 // X2Nodes, on one main channel per exo and optionally one IMU channel per exo.
 //
 //  - Lockstep (SimDyad::lockstep): the nodes are sink endpoints of in-process VirtualBuses; the

@@ -1,8 +1,8 @@
 #pragma once
-// One simulated X2 with its user on a treadmill: the physics of issue 7 (part A). Part B wraps
+// One simulated X2 with its user on a treadmill: the simulated dyad's physics. X2Nodes wraps
 // it in CANopen slave nodes (x2_nodes*) and runs two of them as the dyad (sim_dyad*).
 //
-// Plant (per exo, the 5 coordinates of CONTRACTS.md, point feet on the belt):
+// Plant (per exo, q = [pitch, hip_L, knee_L, hip_R, knee_R], point feet on the belt):
 //   (M + S' J_r S) qdd + C qd + g = S' (u - f(qd) + tau_stop) + tau_human + e_pitch tau_ext
 // with M, C, g of the exo PLUS the user's body segments (payloads), J_r the reflected rotor
 // inertia and f the drive friction (Coulomb, smoothed, plus viscous), both on the drive side of
@@ -27,8 +27,8 @@
 // F - h K qd - C qd - g, qd += h qdd, q += h qd.
 //
 // What the strain gauges measure: tau_strain = u - J_r qdd - f(qd) (what the link receives from
-// the drive). The true interaction torque (human -> exo, CONTRACTS.md) is defined as the control
-// layer estimates it, with the plant's exo alone (blended like the plant):
+// the drive). The true interaction torque (human -> exo, the tau_int sign) is defined as the
+// control layer estimates it, with the plant's exo alone (blended like the plant):
 //   tau_int = M_exo qdd + C_exo qd + g_exo - S' tau_strain.
 // The user feels -tau_int, and his phase responds to it.
 //
@@ -50,7 +50,7 @@
 namespace exodyad::sim {
 
 struct FrictionModel {
-  // X2-FACTS (CORC's x2 configuration), per joint L hip, L knee, R hip, R knee.
+  // CORC's x2 configuration (c0, c1), per joint L hip, L knee, R hip, R knee.
   Vec4 viscous = Vec4(5.01, 3.26, 4.30, 4.45);  // c0, Nm s/rad
   Vec4 coulomb = Vec4(4.58, 4.67, 3.25, 5.16);  // c1, Nm
   double smoothing_velocity = 0.005;            // rad/s: Coulomb as c1 tanh(qd / v)
@@ -64,11 +64,11 @@ struct SimulatedExoConfig {
   // know of). With a value other than 1 the exo's thigh and shank become overrides taken from
   // the left leg.
   double exo_mass_scale = 1.0;
-  Vec4 rotor_inertia = Vec4::Constant(1.9);  // kg m^2, reflected (X2-FACTS)
+  Vec4 rotor_inertia = Vec4::Constant(1.9);  // kg m^2, reflected (CORC's G)
   FrictionModel friction;
-  // Saturation of the drives (X2-FACTS: the torque trip is configured at 100 Nm).
+  // Saturation of the drives (the lab's 100 Nm torque trip; docs/hardware.md, Limits).
   Vec4 motor_torque_max = Vec4::Constant(100.0);  // Nm
-  // Mechanical end stops (X2-FACTS ranges: hip -40..120 deg, knee 0..120 deg), stiff springs.
+  // Mechanical end stops (the X2's ranges: hip -40..120 deg, knee 0..120 deg), stiff springs.
   Vec4 stop_min = Vec4(-0.6981317007977318, 0.0, -0.6981317007977318, 0.0);  // rad
   Vec4 stop_max = Vec4::Constant(2.0943951023931953);                        // rad
   double stop_stiffness = 2000.0;                                            // Nm/rad
@@ -136,7 +136,7 @@ class SimulatedExo {
   // Joint positions in the treadmill frame (x forward, y up, belt at y = 0). Diagnostics.
   void world_joint_positions(model::JointPositions& out);
 
-  // Fault injection (issue 11).
+  // Fault injection (exodyad-safety(7)).
   void stick_strain_gauge(int joint) { sensor_model_.set_gauge_fault(joint, GaugeFault::Stuck); }
   void saturate_strain_gauge(int joint, bool positive = true) {
     sensor_model_.set_gauge_fault(joint, GaugeFault::Saturated, positive);

@@ -13,12 +13,12 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-// The pattern must stay inside the X2's range (X2-FACTS: hip -40..120 deg, knee 0..120 deg).
+// The pattern must stay inside the X2's range: hip -40..120 deg, knee 0..120 deg.
 constexpr double kHipMin = -40 * kDeg, kHipMax = 120 * kDeg;
 constexpr double kKneeMin = 0.0, kKneeMax = 120 * kDeg;
 
 // Winter 2009, Table 4.1 (segment mass / body mass, COM / segment length from the proximal end,
-// radius of gyration about the COM / segment length); thigh, shank and foot as in X2-FACTS.md.
+// radius of gyration about the COM / segment length); thigh, shank and foot.
 constexpr double kThighMass = 0.100, kThighCom = 0.433, kThighGyration = 0.323;
 constexpr double kShankMass = 0.0465, kShankCom = 0.433, kShankGyration = 0.302;
 constexpr double kFootMass = 0.0145;
@@ -117,7 +117,7 @@ UserProfile paper_user_b() {
   // cycle, A flexing more) and at the knee (at ~0 %, heel strike). Chosen from that description
   // alone (never from the coupled trials): ROM scales 0.6 with offsets that put the peak
   // differences where the paper saw them (hip 10 deg less flexed, landing on a knee 12 deg more
-  // flexed), a stride within X2-FACTS's 1.8..2.6 s but quicker than A's, and a slightly
+  // flexed), a stride within the estimated 1.8..2.6 s but quicker than A's, and a slightly
   // shorter stance (quicker steps). Stature: a somewhat smaller man (uncertain).
   UserProfile b;
   b.name = "B";

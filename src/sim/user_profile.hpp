@@ -21,10 +21,10 @@ struct UserProfile {
   double height = 1.80;  // m
   double mass = 75.0;    // kg
 
-  // Gait pattern: Winter's normal-speed hip and knee angles (X2-FACTS.md), re-timed to the
+  // Gait pattern: Winter's normal-speed hip and knee angles (Winter 2009), re-timed to the
   // stance fraction, scaled about their cycle mean by the ROM scales and shifted by the offsets.
-  double stride_time = 2.4;       // s; X2-FACTS: 1.8..2.6 s at the paper's 0.8 km/h
-  double stance_fraction = 0.70;  // of the cycle; X2-FACTS: 68..75 % near 0.2 m/s
+  double stride_time = 2.4;       // s; roughly 1.8..2.6 s at the paper's 0.8 km/h
+  double stance_fraction = 0.70;  // of the cycle; roughly 68..75 % near 0.2 m/s
   double stride_time_cv = 0.02;   // coefficient of variation of the stride time; healthy adults
                                   // 1..3 % (Hausdorff et al. 1996, J Appl Physiol 80(5))
   double hip_rom_scale = 1.0;     // of Winter's hip range (40 deg)
@@ -36,7 +36,7 @@ struct UserProfile {
   // Joint impedance toward the pattern, per leg, blended smoothly between the leg's stance and
   // swing. Hip swing: van der Kooij et al. 2022 at 0.5 m/s, 34..66 Nm/rad and 1.9..4.6 Nm s/rad
   // (mid values); no stance value is published, the swing value is kept (assumption). Knee: small
-  // in swing (0..3.5 Nm/rad), large in stance (quasi-stiffness 140..290 Nm/rad), X2-FACTS.md; the
+  // in swing (0..3.5 Nm/rad), large in stance (quasi-stiffness 140..290 Nm/rad), Winter 2009; the
   // knee dampings are assumptions.
   double hip_stiffness_swing = 50.0;     // Nm/rad
   double hip_damping_swing = 3.25;       // Nm s/rad
@@ -70,7 +70,7 @@ struct UserProfile {
   // K * dq/dphase * dphi shifts the phase at the rate phase_sensitivity * K * dphi, i.e.
   // phase_sensitivity = 1 / (tau K): with the hip stiffness K = 50 Nm/rad, the user re-times his
   // gait to a sustained push within tau = 0.4 s, about one swing (uncertain; the coupled
-  // synchronization depends on it, see the report of issue 7).
+  // synchronization depends on it: tests/sim/test_walk.cpp, the coupled pair).
   double phase_sensitivity = 0.05;  // rad / (N m s)
   double felt_torque_cutoff = 2.0;  // Hz, low-pass on the felt torque before it moves the phase
 

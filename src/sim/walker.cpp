@@ -47,7 +47,7 @@ double load_share_at(double leg_phase, double stance_fraction) {
 
 double lowest_ankle_height(const GaitPattern& pattern, double trunk_lean, double thigh_length,
                            double shank_length) {
-  // The ankle relative to the hip, gravity-aligned (CONTRACTS.md: thigh = hip - pitch, shank =
+  // The ankle relative to the hip, gravity-aligned (absolute thigh = hip - pitch, shank =
   // thigh - knee), over the pattern's cycle at the display's sampling.
   double lowest = 0;
   LegReference l;

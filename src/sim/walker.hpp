@@ -40,11 +40,11 @@ struct HumanTorques {
   bool balance_saturated = false;
 };
 
-// Issue 13 (visual feedback): a displayed reference path for one ankle that the user tracks.
+// Visual feedback: a displayed reference path for one ankle that the user tracks.
 // The path is converted to joint angles (two-link inverse kinematics at the user's trunk lean)
 // and the user's pattern for that leg moves toward it: weight w -> gain, first order with the
 // time constant, starting after the visuomotor delay (dead time).
-// Human-like choices (display layer, issue 13):
+// Human-like choices (the visual feedback of the display layer):
 // - phase: none. The whole periodic path is on the screen and the user walks it with his own
 //   gait phase: predictable periodic targets are tracked without the feedback delay's lag
 //   (predictive tracking, Stark 1968). A phase lag of the tracked pattern would instead make

@@ -1,5 +1,5 @@
 #pragma once
-// One simulated X2's CAN nodes as real CANopen slaves (issue 7 part B): 4 CiA 402 drives, 4
+// One simulated X2's CAN nodes as real CANopen slaves: 4 CiA 402 drives, 4
 // strain-gauge nodes, 2 foot-sensor nodes, the handle, and the backpack IMU's raw-CAN responder,
 // around one SimulatedExo. Ids, PDO layout and unit conversions come from the same
 // devices::X2Config the master uses (devices/units.hpp, devices/x2_layout.hpp), so the two sides
@@ -31,8 +31,8 @@
 // Single-threaded like SlaveNode: everything from one thread, except the IMU responder, which
 // may serve its own channel from another thread (its sample is handed over under a mutex).
 //
-// Fault injection (issue 11): a node's heartbeat suppressed, a node silenced, an EMCY, a drive
-// fault, random frame loss (seeded, deterministic) and burst loss; sensor faults are the
+// Fault injection (exodyad-safety(7)): a node's heartbeat suppressed, a node silenced, an EMCY, a
+// drive fault, random frame loss (seeded, deterministic) and burst loss; sensor faults are the
 // SimulatedExo's; bus-off is injected on VirtualBus endpoints (SimDyad::inject_bus_state).
 #include <array>
 #include <atomic>

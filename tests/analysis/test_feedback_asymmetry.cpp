@@ -1,4 +1,4 @@
-// The paper's unidirectional trial with visual feedback (issue 13) through the whole run path:
+// The paper's unidirectional trial with visual feedback through the whole run path:
 // hw/sim-dyad.lua, script::EngineHost on the stepped clock (what `exodyad run --fast` drives),
 // the protocol language's trial{ feedback = ... } handing the scaled reference to the simulated
 // user A (EngineHost::Feedback), WECC, the unidirectional coupling (B follows A, K 100 Nm/rad,

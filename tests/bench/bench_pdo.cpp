@@ -1,7 +1,7 @@
 // One tick's PDO set of the dyad, encoded and decoded, ns per frame; and a
 // whole lockstep tick through the CANopen stack over the VirtualBus.
 //
-// Per exo (X2-FACTS node ids, compact drive layout of drive_setup.hpp):
+// Per exo (the X2's node ids, compact drive layout of drive_setup.hpp):
 // 4 drives x (TPDO1 statusword + torque, TPDO2 position + velocity, RPDO1
 // controlword + target torque), 4 strain-gauge TPDOs (2 x int32), 2 foot
 // sensor TPDOs (2 x int32), the handle (4 x u8), SYNC: 20 frames, 40 for two

@@ -1,4 +1,4 @@
-// A whole session as `exodyad run --fast` runs it (issue 8): hw/sim-dyad.lua, the protocol on the
+// A whole session as `exodyad run --fast` runs it: hw/sim-dyad.lua, the protocol on the
 // script thread through script::EngineHost, the engine on the stepped clock in lockstep with the
 // simulated dyad, the session folder written (trial CSVs, events.csv, session.json, fdatasync at
 // each flush). Counters: x_realtime = session (engine) seconds per wall second; rows_per_s = CSV
@@ -6,14 +6,13 @@
 //   BM_SessionHardTrial: one 20 s trial of the paper's hard coupling (K 70, C 10) and a 5 s rest.
 //   BM_PapersSession: protocols/icorr2023.lua, 808.8 s of session time (prompts answered).
 #include <benchmark/benchmark.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
-
-#include <unistd.h>
 
 #include "script/engine_host.hpp"
 #include "script/hardware.hpp"
@@ -47,8 +46,8 @@ double run_session(const fs::path& protocol, const fs::path& out, double& rows) 
 }
 
 void run_benchmark(benchmark::State& state, const fs::path& protocol) {
-  const fs::path out = fs::temp_directory_path() / ("exodyad_bench_session_" +
-                                                    std::to_string(::getpid()));
+  const fs::path out =
+      fs::temp_directory_path() / ("exodyad_bench_session_" + std::to_string(::getpid()));
   double session_s = 0, rows = 0;
   try {
     for (auto _ : state) session_s += run_session(protocol, out, rows);

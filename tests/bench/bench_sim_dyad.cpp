@@ -1,7 +1,7 @@
 // Lockstep speed of the simulated dyad through the whole CANopen stack: one tick = SYNC, TPDOs,
 // IMU poll and reply, decoding, RPDOs and heartbeats for both exos, with the plants stepped by
-// the simulated nodes. Reported as simulated seconds per wall second ("x_realtime"; issue 7's
-// goal is >= 50 with the engine included).
+// the simulated nodes. Reported as simulated seconds per wall second ("x_realtime"; the
+// simulated dyad's goal is >= 50 with the engine included).
 #include <benchmark/benchmark.h>
 
 #include <memory>

@@ -178,7 +178,7 @@ TEST(HeartbeatDecode, AcceptsOnlyStatesOfTheStandard) {
   EXPECT_EQ(heartbeat_consumer_entry(80, 250), 0x005000FAu);   // node bits 23..16, ms 15..0
 }
 
-// The drive side of issue 11: the node supervises the master (0x1016) and
+// The drive side of heartbeat supervision: the node supervises the master (0x1016) and
 // goes through its fault reaction when the master's heartbeat stops.
 class DriveSupervisesMaster : public Lockstep {
  protected:

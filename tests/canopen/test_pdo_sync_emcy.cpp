@@ -17,7 +17,7 @@ using Dir = SlavePdos::Direction;
 TEST(PdoWire, EncodesLittleEndianInMappingOrder) {
   const PdoMapping m{{0x6064, 0, 32}, {0x606C, 0, 32}};
   PdoValues v{};
-  v[0] = to_raw<std::int32_t>(250880);  // 90 deg in drive counts (X2-FACTS): 0x0003D400
+  v[0] = to_raw<std::int32_t>(250880);  // 90 deg in the X2's drive counts: 0x0003D400
   v[1] = to_raw<std::int32_t>(-12345);  // 0xFFFFCFC7
   can::Frame f;
   encode_pdo(0x285, m, v, f);
@@ -261,7 +261,7 @@ TEST_F(Pdo, ShortRpdoRaisesEmcy8210AndShortTpdoIsReportedByTheMaster) {
 
 TEST_F(Pdo, EventDrivenTpdoHonoursChangeInhibitAndEventTimer) {
   PdoConfig c;
-  c.cob_id = 0x189;  // the X2 handle's COB (X2-FACTS)
+  c.cob_id = 0x189;  // the X2 handle's COB (node 9)
   c.transmission_type = 0xFF;
   c.inhibit_time_100us = 100;  // 10 ms
   c.event_time_ms = 100;

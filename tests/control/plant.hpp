@@ -30,12 +30,12 @@ inline std::filesystem::path x2_urdf() {
   return std::filesystem::path(EXODYAD_SOURCE_DIR) / "hw" / "x2.urdf";
 }
 
-// X2-FACTS friction and rotor inertia.
+// CORC's friction and rotor inertia (docs/hardware.md).
 inline const Vec4 kRotorInertia = Vec4::Constant(1.9);
 inline const Vec4 kViscous(5.01, 3.26, 4.30, 4.45);
 inline const Vec4 kCoulomb(4.58, 4.67, 3.25, 5.16);
 
-// Winter's normal-speed sagittal angles (X2-FACTS), as a Fourier series (harmonics 0..3 of the
+// Winter's normal-speed sagittal angles (Winter 2009), as a Fourier series (harmonics 0..3 of the
 // 10-point DFT of the table at 0, 10, ..., 90 %): smooth, periodic, with exact derivatives.
 class GaitReference {
  public:
@@ -78,7 +78,7 @@ class GaitReference {
   double hip_[4][2], knee_[4][2];
 };
 
-// A 75 kg user's segments on the X2's links, from Winter's anthropometrics (X2-FACTS): thigh
+// A 75 kg user's segments on the X2's links, from Winter's anthropometrics (Table 4.1): thigh
 // 0.100 M with its COM at 0.433 L and radius of gyration 0.323 L; shank and foot 0.0465 M +
 // 0.0145 M, lumped at 0.433 L with 0.302 L; the rest (head, arms, trunk, 0.678 M) on the
 // backpack, its COM 0.30 m above the hip with a radius of gyration of 0.20 m (an assumption of
@@ -94,7 +94,7 @@ inline model::ModelParameters user_body_parameters(double thigh_length = 0.39,
   return p;
 }
 
-struct UserGains {  // joint impedance of the simulated user (X2-FACTS: hip swing 34..66 Nm/rad)
+struct UserGains {  // joint impedance of the simulated user (van der Kooij 2022: hip swing 34..66)
   Vec5 stiffness = (Vec5() << 400.0, 60.0, 40.0, 60.0, 40.0).finished();  // Nm/rad
   Vec5 damping = (Vec5() << 40.0, 4.0, 3.0, 4.0, 3.0).finished();         // Nm s/rad
 };

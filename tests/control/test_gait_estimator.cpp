@@ -17,7 +17,7 @@ using model::Leg;
 
 constexpr double kDt = 0.003;
 constexpr double kStride = 1.2;  // s
-constexpr double kDuty = 0.6;    // stance fraction of the stride (X2-FACTS: about 60 %)
+constexpr double kDuty = 0.6;    // stance fraction of the stride (Winter: about 60 %)
 
 struct Walk {
   std::vector<double> bounce_starts;  // see force()

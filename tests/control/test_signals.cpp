@@ -124,7 +124,7 @@ TEST(BackpackPitch, BadSamplesAreInvalid) {
 }
 
 TEST(Friction, SignFromMotionAboveThresholdAndFromIntentBelow) {
-  FrictionConfig c;  // X2-FACTS defaults
+  FrictionConfig c;  // CORC's values, the defaults
   c.intent_deadband = 0.0;
   const Vec4 qd(0.5, -0.5, 0.01, -0.01);    // 0.01 rad/s < 1 deg/s
   const Vec4 intent(-3.0, 3.0, 2.0, -2.0);  // the first two disagree with the motion

@@ -203,7 +203,7 @@ TEST_F(StateEstimation, BadSamplesAreFlaggedAndDoNotPoisonTheFilters) {
 // A lost sample (a PDO missing for a tick) is skipped, and the next step spans both periods:
 // joints turning at a constant 1 rad/s keep an acceleration estimate near zero across it. Were
 // the next step taken as one period, the encoder's two periods of travel would read as an
-// acceleration of about qd / dt = 333 rad/s^2 (the strain saturation of issue 11).
+// acceleration of about qd / dt = 333 rad/s^2 (what a saturated knee gauge once caused).
 TEST_F(StateEstimation, ALostSampleIsSpannedByTheNextStep) {
   const double v = 1.0;
   StateEstimator est(*model_, EstimatorConfig{});
@@ -211,8 +211,8 @@ TEST_F(StateEstimation, ALostSampleIsSpannedByTheNextStep) {
   double worst_after = 0.0;
   for (int k = 0; k < 400; ++k) {
     const double t = k * kDt;
-    ExoMeasurement m = at_rest(Vec5(0.0, 0.1 + v * t, 0.3 + v * t, -0.1 + v * t, 0.2 + v * t),
-                               Vec4::Zero());
+    ExoMeasurement m =
+        at_rest(Vec5(0.0, 0.1 + v * t, 0.3 + v * t, -0.1 + v * t, 0.2 + v * t), Vec4::Zero());
     m.qd_joint = Vec4::Constant(v);
     if (k == 300) m.q_joint[1] = std::nan("");  // the lost sample
     est.step(m, kDt, s);

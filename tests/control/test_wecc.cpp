@@ -17,7 +17,7 @@ WeccConfig frictionless() {
   WeccConfig c;
   c.friction.coulomb.setZero();
   c.friction.viscous.setZero();
-  c.rotor_inertia = Vec4::Constant(1.9);  // X2-FACTS
+  c.rotor_inertia = Vec4::Constant(1.9);  // CORC's G
   return c;
 }
 

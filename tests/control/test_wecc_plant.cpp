@@ -76,7 +76,7 @@ struct GaitResult {
   int infeasible_ticks = 0;
 };
 
-// Winter's pattern at a stride of 2.4 s (X2-FACTS: 1.8-2.6 s at the paper's 0.8 km/h), both
+// Winter's pattern at a stride of 2.4 s (roughly 1.8-2.6 s at the paper's 0.8 km/h), both
 // legs half a cycle apart, swung in the air; five strides, the first two dropped.
 GaitResult air_gait(const model::ExoModel& model, const model::ExoModel& worn,
                     const EstimatorConfig& estimator_config, const WeccConfig* wecc_config,

@@ -1,6 +1,6 @@
 #pragma once
 // Test-side helpers for the coupling tests: an independent closed-form planar kinematics of the
-// swing ankle (geometry of CONTRACTS.md), settings that apply at once, and input builders.
+// swing ankle (the model's planar geometry), settings that apply at once, and input builders.
 #include <cmath>
 #include <numbers>
 
@@ -13,12 +13,12 @@ using model::PointKinematics;
 using model::Support;
 
 inline constexpr double kPi = std::numbers::pi;
-inline constexpr double kDt = 1.0 / 333.0;  // the exos' rate (DESIGN.md)
-inline constexpr double kThigh = 0.39;      // m, X2-FACTS.md
+inline constexpr double kDt = 1.0 / 333.0;  // the exos' rate (the paper's 333 Hz)
+inline constexpr double kThigh = 0.39;      // m, hw/x2.urdf
 inline constexpr double kShank = 0.40;
 
 // Ankle relative to the hip for one leg: thigh = hip - pitch, shank = hip - pitch - knee, angles
-// from the downward vertical, positive = distal end forward (CONTRACTS.md).
+// from the downward vertical, positive = distal end forward.
 inline Vec2 ankle_from_hip(double pitch, double hip, double knee) {
   const double t = hip - pitch, s = hip - pitch - knee;
   return {kThigh * std::sin(t) + kShank * std::sin(s),

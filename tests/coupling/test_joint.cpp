@@ -1,4 +1,4 @@
-// Joint-space laws (eq. 1 and its unidirectional forms, DESIGN.md) against hand-computed values.
+// Joint-space laws (the paper's eq. 1 and its unidirectional forms) against hand-computed values.
 #include <gtest/gtest.h>
 
 #include <limits>

@@ -42,7 +42,7 @@ TEST(ClosedFormKinematics, JacobianMatchesFiniteDifferences) {
       EXPECT_NEAR((k.J.col(j) - fd).norm(), 0.0, 1e-8) << j;
     }
   }
-  // Standing straight: the swing ankle is level with the stance ankle (CONTRACTS.md geometry).
+  // Standing straight: the swing ankle is level with the stance ankle.
   EXPECT_NEAR(swing_position(Support::LeftStance, Vec5::Zero()).norm(), 0.0, 1e-15);
 }
 

@@ -1,4 +1,4 @@
-// Unit conversions against X2-FACTS numbers worked out by hand:
+// Unit conversions against the X2's numbers (docs/hardware.md) worked out by hand:
 //   250880 counts = 90 deg (8192 counts/rev x 122.5), hips +1, knees -1;
 //   velocity unit 0.1 counts/s; torque unit 0.319 Nm x 122.5 / 1000 = 0.0390775 Nm;
 //   strain torque = (raw - 1500) x scale.

@@ -207,9 +207,9 @@ TEST(NormativeReference, RegeneratingGivesTheShippedFile) {
 }
 
 TEST(NormativeReference, IsThePlanarLegKinematicsOfTheGaitPattern) {
-  // Closed-form two-link leg (CONTRACTS.md: thigh = hip - pitch, shank = thigh - knee, angles
+  // Closed-form two-link leg (thigh = hip - pitch, shank = thigh - knee, angles
   // from the downward vertical, positive forward), independent of the KDL chains.
-  const double lt = 0.39, ls = 0.40;  // X2-FACTS defaults, hw/x2.urdf
+  const double lt = 0.39, ls = 0.40;  // hw/x2.urdf
   const auto file = ReferenceTrajectory::load(kShipped);
   const auto pattern = sim::GaitPattern::winter(1, 1, 0, 0, testing::kNormativeStanceFraction);
   for (const ReferenceSample& s : file.samples()) {

@@ -14,7 +14,7 @@ inline std::filesystem::path x2_urdf() {
   return std::filesystem::path(EXODYAD_SOURCE_DIR) / "hw" / "x2.urdf";
 }
 
-// States within and somewhat beyond the X2's range of motion (X2-FACTS: hip -40..120 deg,
+// States within and somewhat beyond the X2's range of motion (hip -40..120 deg,
 // knee 0..120 deg), pitch +-30 deg, velocities up to 3 rad/s.
 class RandomStates {
  public:

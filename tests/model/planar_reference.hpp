@@ -3,7 +3,7 @@
 // Every point is a sum of body-fixed vectors rotated counter-clockwise (x forward, y up) by the
 // body's angle, and every body angle is linear in q:
 //   backpack  beta = -pitch,  thigh beta = hip - pitch,  shank beta = hip - pitch - knee
-// (CONTRACTS.md: absolute thigh = hip - pitch, shank = hip - pitch - knee, measured from the
+// (absolute thigh = hip - pitch, shank = hip - pitch - knee, measured from the
 // downward vertical with the distal end forward, i.e. counter-clockwise; pitch forward lean is
 // clockwise). Then, for p(q) = sum_k R(w_k q) v_k:
 //   dp/dq = sum_k R(w_k q) P v_k w_k^T     (P = rotation by +90 deg)
@@ -57,7 +57,7 @@ struct Body {
   Point com;
 };
 
-// The parameters as the tests type them in (X2-FACTS numbers, not read from the model).
+// The parameters as the tests type them in (CORC's numbers, not read from the model).
 struct Params {
   double thigh_length = 0.39, shank_length = 0.40;
   SegmentInertia backpack{10.3, 0.25, -0.10, 0.2};

@@ -104,7 +104,7 @@ TEST_F(DynamicsTest, GravityIsGradientOfPotential) {
 }
 
 // Backpack fixed (pitch 0), each leg a double pendulum hanging from the hip with thigh angle
-// th1 = hip and shank angle th2 = hip - knee from the downward vertical. X2-FACTS: thigh 2.84 kg,
+// th1 = hip and shank angle th2 = hip - knee from the downward vertical. hw/x2.urdf: thigh 2.84 kg,
 // COM 0.272 m, I 0.0419; shank+foot 2.36 kg, COM 0.352 m, I 0.0745; thigh length 0.39 m.
 TEST_F(DynamicsTest, HangingLegsAreDoublePendulums) {
   const double m1 = 2.84, c1 = 0.272, I1 = 0.0419, m2 = 2.36, c2 = 0.352, I2 = 0.0745, l1 = 0.39;

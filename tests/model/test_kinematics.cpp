@@ -16,7 +16,7 @@ using testing::RandomStates;
 using testing::x2_urdf;
 
 constexpr double kDeg = std::numbers::pi / 180;
-constexpr double kLeg = 0.39 + 0.40;  // X2-FACTS default thigh + shank
+constexpr double kLeg = 0.39 + 0.40;  // hw/x2.urdf's thigh + shank
 
 class KinematicsTest : public ::testing::Test {
  protected:

@@ -30,7 +30,7 @@ TEST(Parameters, DefaultsAreTheUrdfValues) {
   EXPECT_DOUBLE_EQ(model->thigh_length(), 0.39);
   EXPECT_DOUBLE_EQ(model->shank_length(), 0.40);
   EXPECT_DOUBLE_EQ(model->backpack_height(), 0.55);
-  EXPECT_NEAR(model->total_mass(), 10.3 + 2 * (2.84 + 2.36), 1e-12);  // X2-FACTS
+  EXPECT_NEAR(model->total_mass(), 10.3 + 2 * (2.84 + 2.36), 1e-12);  // CORC's masses, lumped
   const SegmentInertia& b = model->body(Body::Backpack);
   EXPECT_DOUBLE_EQ(b.com_along, 0.25);
   EXPECT_DOUBLE_EQ(b.com_normal, -0.10);  // behind the trunk line
@@ -127,7 +127,7 @@ TEST(Parameters, PayloadsAddRigidBodies) {
 
 TEST(Parameters, RotorInertiaIsKeptOutOfTheMassMatrix) {
   ModelParameters params;
-  params.rotor_inertia << 1.9, 1.9, 1.8, 2.0;  // X2-FACTS: about 1.9 kg m^2 per joint
+  params.rotor_inertia << 1.9, 1.9, 1.8, 2.0;  // about CORC's 1.9 kg m^2 per joint
   const auto model = ExoModel::load(x2_urdf(), params);
   const auto standard = ExoModel::load(x2_urdf());
   EXPECT_EQ(model->rotor_inertia(), params.rotor_inertia);

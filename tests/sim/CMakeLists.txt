@@ -8,7 +8,7 @@ exodyad_add_test(test_sim_walk SOURCES test_walk.cpp
 # Its own binary: it replaces operator new for the whole process to count allocations.
 exodyad_add_test(test_sim_noalloc SOURCES test_noalloc.cpp LIBS exodyad::sim)
 
-# Part B (x2_nodes*, sim_dyad*): the CANopen nodes, the dyad runner and `exodyad sim`.
+# The CANopen nodes (x2_nodes*), the dyad runner (sim_dyad*) and `exodyad sim`.
 exodyad_add_test(test_x2_nodes SOURCES test_x2_nodes.cpp test_x2_nodes_faults.cpp
   test_x2_commissioning.cpp test_x2_probe.cpp
   LIBS exodyad::sim exodyad::devices)
@@ -19,7 +19,7 @@ exodyad_add_test(test_sim_dyad_alloc SOURCES test_sim_dyad_alloc.cpp
 exodyad_add_test(test_sim_cli SOURCES test_sim_cli.cpp)
 add_dependencies(test_sim_cli exodyad)
 
-# Issue 13: the user who sees the visual feedback tracks it (the display layer's reference).
+# Visual feedback: the user who sees it tracks it (the display layer's reference).
 exodyad_add_test(test_visual_tracking SOURCES test_visual_tracking.cpp
   LIBS exodyad::sim exodyad::coupling exodyad::display)
 

@@ -68,7 +68,7 @@ TEST(SimulatedExo, StrainGaugeSeesTheDriveMinusRotorAndFriction) {
     const Vec4 expected =
         t.tau_motor - w.exo.config().rotor_inertia.cwiseProduct(t.qdd.tail<4>()) - t.tau_friction;
     ASSERT_LT((t.tau_strain - expected).cwiseAbs().maxCoeff(), 1e-9);
-    // Friction: Coulomb (smoothed) plus viscous at the joint velocity, X2-FACTS values; the
+    // Friction: Coulomb (smoothed) plus viscous at the joint velocity, CORC's values; the
     // implicit step evaluates it at the end of the substep, within a few Nm s/rad * h * qdd.
     const FrictionModel& f = w.exo.config().friction;
     for (int j = 0; j < 4; ++j) {

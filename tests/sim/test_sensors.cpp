@@ -29,7 +29,7 @@ bool multiple_of(double x, double unit) {
 TEST(Sensors, ValuesAreMultiplesOfTheirDriveUnits) {
   SensorModel m(SensorConfig{}, 1);
   SimulatedSensors s;
-  const double cpr = 250880.0 / (M_PI / 2);  // X2-FACTS: 250880 counts per 90 deg
+  const double cpr = 250880.0 / (M_PI / 2);  // 250880 counts per 90 deg
   for (int i = 0; i < 200; ++i) {
     const SensedTruth t = walking_truth(i);
     m.sample(t, s);

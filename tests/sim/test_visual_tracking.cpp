@@ -1,4 +1,4 @@
-// The simulated user who receives the paper's visual feedback (issue 13) tracks it: the
+// The simulated user who receives the paper's visual feedback tracks it: the
 // displayed reference (the shipped normative ankle path scaled +35 % horizontally and +20 %
 // vertically about its centre, left leg only, as display::make_display_reference makes it for
 // the page) goes to the walker's visual-reference hook with the human-like gain, time constant
@@ -49,7 +49,7 @@ struct Asymmetry {
 };
 
 // Peak flexion and ankle excursion of each leg's mean cycle (own heel strikes), after `skip`
-// strides. The ankle from the closed-form two-link leg (CONTRACTS.md: thigh = hip - pitch,
+// strides. The ankle from the closed-form two-link leg (thigh = hip - pitch,
 // shank = thigh - knee), with the X2's segment lengths.
 Asymmetry asymmetry(const testing::Recording& r, int skip) {
   Asymmetry a;

@@ -1,4 +1,4 @@
-// Acceptance of the simulated dyad's physics (issue 7): one user walking steadily for ten minutes
+// Acceptance of the simulated dyad's physics: one user walking steadily for ten minutes
 // in a transparent exo, and the paper's pair without coupling and with its soft and hard
 // joint-space couplings (coupling layer, bidirectional), through the test-local transparency
 // controller (transparency.hpp) and, as the engine will, through the control layer's estimator
@@ -10,9 +10,9 @@
 #include <numbers>
 #include <string>
 
+#include "coupled_pair.hpp"
 #include "coupling/coupling.hpp"
 #include "gait_metrics.hpp"
-#include "coupled_pair.hpp"
 #include "sim_fixture.hpp"
 #include "wecc_walker.hpp"
 

@@ -1,6 +1,6 @@
 // The master (devices::X2Device) against one simulated X2's CANopen nodes (sim::X2Nodes) over
 // VirtualBus, stepped clock: start-up with SDO configuration, enabling, torque sign and scale,
-// conversions, strain-gauge zeroing. Expected numbers from X2-FACTS by hand.
+// conversions, strain-gauge zeroing. Expected numbers from docs/hardware.md by hand.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 

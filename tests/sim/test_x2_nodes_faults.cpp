@@ -1,6 +1,6 @@
-// Faults the devices layer must surface (issue 11), injected at the CAN level in the simulated
-// nodes: frame loss (random and burst), heartbeat loss, EMCY, bus-off, the drives' own heartbeat
-// consumer on the master, and nodes that do not answer at start-up.
+// Faults the devices layer must surface to the supervisor, injected at the CAN level in the
+// simulated nodes: frame loss (random and burst), heartbeat loss, EMCY, bus-off, the drives' own
+// heartbeat consumer on the master, and nodes that do not answer at start-up.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 

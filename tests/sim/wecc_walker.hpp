@@ -55,7 +55,7 @@ class WeccWalker {
  private:
   static std::unique_ptr<const model::ExoModel> load(const SimulatedExoConfig& config) {
     model::ModelParameters p;
-    p.rotor_inertia = Vec4::Constant(1.9);  // X2-FACTS
+    p.rotor_inertia = Vec4::Constant(1.9);  // CORC's G
     return model::ExoModel::load(config.urdf, p);
   }
   static control::WeccConfig wecc_config(const model::ExoModel& model,

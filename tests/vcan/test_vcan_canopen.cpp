@@ -149,7 +149,7 @@ TEST(CanopenVcan, DrivesFaultByThemselvesWhenTheMasterDies) {
   auto end = master.wait(30s);
   ASSERT_TRUE(end.has_value());
   for (const auto& n : kNodes) {
-    // Master node id 80 (MasterConfig default, X2-FACTS).
+    // Master node id 80 (MasterConfig default, CORC's).
     EXPECT_TRUE(slave.wait_for_output("master-lost " + n + " producer 80\n", 30s, from))
         << slave.output().substr(from);
     EXPECT_TRUE(slave.wait_for_output("state " + n + " fault\n", 30s, from))

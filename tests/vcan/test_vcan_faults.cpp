@@ -1,4 +1,4 @@
-// SIGKILL of the engine (issue 11): the drives stop by themselves. `exodyad sim` plays both X2s
+// SIGKILL of the engine: the drives stop by themselves. `exodyad sim` plays both X2s
 // on vcan0 and vcan1 in one process, the engine (vcan_engine: real-time loop at 100 Hz, torque
 // on, hard coupling) drives them from another; the test kills the engine with SIGKILL, which leaves
 // it no chance to do anything, and checks that every simulated drive reaches Fault by its own
