@@ -16,7 +16,8 @@ VirtualBus::VirtualBus(std::string name, std::uint32_t bitrate)
 VirtualBus::~VirtualBus() = default;
 
 std::unique_ptr<VirtualBus::Endpoint> VirtualBus::open(std::size_t queue_capacity) {
-  if (queue_capacity == 0) throw std::invalid_argument("VirtualBus::open: capacity must be positive");
+  if (queue_capacity == 0)
+    throw std::invalid_argument("VirtualBus::open: capacity must be positive");
   std::unique_ptr<Endpoint> ep(new Endpoint(*this, queue_capacity, nullptr));
   std::lock_guard lock(mutex_);
   endpoints_.push_back(ep.get());
@@ -66,7 +67,8 @@ VirtualBus::Endpoint::~Endpoint() { bus_.detach(this); }
 std::string_view VirtualBus::Endpoint::name() const { return bus_.name(); }
 
 SendStatus VirtualBus::Endpoint::send(const Frame& frame) {
-  if (!frame.valid()) throw std::invalid_argument("VirtualBus: invalid frame (dlc > 8 or id out of range)");
+  if (!frame.valid())
+    throw std::invalid_argument("VirtualBus: invalid frame (dlc > 8 or id out of range)");
   {
     std::lock_guard lock(mutex_);
     if (state_ == BusState::BusOff) {
@@ -115,7 +117,8 @@ ReceiveStatus VirtualBus::Endpoint::receive(Frame& out, Clock::time_point deadli
   std::unique_lock lock(mutex_);
   if (size_ == 0) {
     if (deadline <= Clock::now()) return ReceiveStatus::Timeout;
-    if (!ready_.wait_until(lock, deadline, [&] { return size_ > 0; })) return ReceiveStatus::Timeout;
+    if (!ready_.wait_until(lock, deadline, [&] { return size_ > 0; }))
+      return ReceiveStatus::Timeout;
   }
   out = ring_[head_];
   head_ = (head_ + 1) % ring_.size();
@@ -141,11 +144,6 @@ BusCounters VirtualBus::Endpoint::counters() const {
 void VirtualBus::Endpoint::inject_state(BusState state) {
   std::lock_guard lock(mutex_);
   state_ = state;
-}
-
-void VirtualBus::Endpoint::inject_error_frame() {
-  std::lock_guard lock(mutex_);
-  ++counters_.error_frames;
 }
 
 }  // namespace exodyad::can

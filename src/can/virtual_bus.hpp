@@ -81,7 +81,6 @@ class VirtualBus::Endpoint final : public Bus {
   // Fault injection: BusOff makes send() fail with SendStatus::BusOff and
   // stops reception until the state is set back.
   void inject_state(BusState state);
-  void inject_error_frame();
 
  private:
   friend class VirtualBus;

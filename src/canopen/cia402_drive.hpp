@@ -67,7 +67,6 @@ class Cia402Drive {
   std::uint16_t statusword() const { return statusword_; }
   bool has_statusword() const { return has_statusword_; }
   Cia402Goal goal() const { return goal_; }
-  Cia402Transition pending_transition() const { return pending_; }
   bool operation_enabled() const { return state_ == Cia402State::OperationEnabled; }
   bool faulted() const {
     return state_ == Cia402State::Fault || state_ == Cia402State::FaultReactionActive;

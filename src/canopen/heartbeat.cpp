@@ -43,10 +43,6 @@ void HeartbeatConsumer::watch(NodeId node, Duration timeout, Time now, bool star
   s.last = now;
 }
 
-void HeartbeatConsumer::unwatch(NodeId node) {
-  if (valid_node_id(node)) slots_[node].active = false;
-}
-
 void HeartbeatConsumer::clear() { slots_ = {}; }
 
 void HeartbeatConsumer::on_heartbeat(NodeId node, NmtState state, Time now, EventQueue& events) {

@@ -51,9 +51,7 @@ class HeartbeatConsumer {
   // node that never speaks is lost too; what the master wants). false: CiA 301
   // behaviour, supervision starts with the first beat received.
   void watch(NodeId node, Duration timeout, Time now, bool start_now = true);
-  void unwatch(NodeId node);
   void clear();
-  bool watching(NodeId node) const { return valid_node_id(node) && slots_[node].active; }
 
   // Record a beat (any node; unwatched nodes only update their NMT state).
   void on_heartbeat(NodeId node, NmtState state, Time now, EventQueue& events);

@@ -94,10 +94,7 @@ bool Master::receive(can::Clock::time_point deadline, Time now) {
 }
 
 void Master::dispatch(const can::Frame& f, Time now) {
-  if (f.extended || f.id > 0x7FF) {
-    ++unhandled_;
-    return;
-  }
+  if (f.extended || f.id > 0x7FF) return;
   if (const std::int16_t i = rx_by_cob_[f.id]; i >= 0) {
     ReceivePdo& p = *rx_[static_cast<std::size_t>(i)];
     if (decode_pdo(p.mapping, f, p.raw)) {
@@ -123,7 +120,6 @@ void Master::dispatch(const can::Frame& f, Time now) {
   }
   Emergency em;
   if (decode_emcy(f, em)) {
-    emcy_[em.node] = em;
     emcy_active_[em.node] = !em.is_reset();
     Event e;
     e.time = now;
@@ -133,9 +129,7 @@ void Master::dispatch(const can::Frame& f, Time now) {
     e.error_register = em.error_register;
     e.vendor = em.vendor;
     events_.push(e);
-    return;
   }
-  ++unhandled_;
 }
 
 void Master::poll(Time now) {

@@ -104,10 +104,8 @@ class Master {
     return pdo.count > 0 && pdo.sync_epoch == sync_epoch_;
   }
   const HeartbeatConsumer& heartbeats() const { return heartbeat_; }
-  // Last EMCY of a node and whether an error is active (no reset since).
-  const Emergency& last_emergency(NodeId node) const { return emcy_[node]; }
+  // Whether a node's EMCY error is active (no reset since).
   bool error_active(NodeId node) const { return valid_node_id(node) && emcy_active_[node]; }
-  std::uint64_t unhandled_frames() const { return unhandled_; }
 
  private:
   can::Bus& bus_;
@@ -121,11 +119,9 @@ class Master {
   std::vector<std::unique_ptr<ReceivePdo>> rx_;
   std::vector<std::unique_ptr<TransmitPdo>> tx_;
   std::array<std::int16_t, 0x800> rx_by_cob_;
-  std::array<Emergency, kMaxNodeId + 1> emcy_{};
   std::array<bool, kMaxNodeId + 1> emcy_active_{};
   std::array<std::uint32_t, kMaxNodeId + 1> boot_count_{};
   std::uint64_t sync_epoch_ = 0;
-  std::uint64_t unhandled_ = 0;
   Time last_now_{};
 };
 

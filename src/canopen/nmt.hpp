@@ -64,7 +64,6 @@ class NmtSlave {
   bool sdo_allowed() const { return state_ == NmtState::PreOperational || pdo_allowed(); }
   bool pdo_allowed() const { return state_ == NmtState::Operational; }
   bool emcy_allowed() const { return sdo_allowed(); }
-  bool sync_allowed() const { return sdo_allowed(); }
 
  private:
   NmtState state_ = NmtState::BootUp;

@@ -108,8 +108,6 @@ const char* to_string(Access a) {
   return "?";
 }
 
-double ObjectEntry::as_double() const { return raw_as_double(type, raw); }
-
 void ObjectEntry::check_type(DataType t) const {
   if (t != type)
     throw std::invalid_argument(where(index, sub) + " (" + name + ") is " + to_string(type) +

@@ -102,7 +102,6 @@ struct ObjectEntry {
   std::size_t size() const {
     return type == DataType::VisibleString ? text.size() : type_size(type);
   }
-  double as_double() const;
 
   template <class T>
   T get() const {

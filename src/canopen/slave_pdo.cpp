@@ -234,7 +234,6 @@ bool SlavePdos::on_rpdo(const can::Frame& f, Time now, bool& length_error) {
       length_error = true;
       return true;
     }
-    ++p.count;
     p.last_rx = now;
     p.deadline_armed = p.event > Duration::zero();
     p.deadline_missed = false;

@@ -56,9 +56,6 @@ class SlavePdos : public ObjectObserver {
   // 0xFE/0xFF as soon as the inhibit time allows.
   void trigger(unsigned tpdo);
 
-  // For the device model: when did RPDO n (1-based) last arrive, how many.
-  std::uint64_t rpdo_count(unsigned rpdo) const { return rx_.at(rpdo - 1).count; }
-  bool rpdo_valid(unsigned rpdo) const { return rx_.at(rpdo - 1).valid; }
   bool tpdo_valid(unsigned tpdo) const { return tx_.at(tpdo - 1).valid; }
 
   // CiA 301 lets a device refuse PDO configuration in NMT Operational (re-mapping there is
@@ -84,7 +81,6 @@ class SlavePdos : public ObjectObserver {
     bool has_pending = false;
     Time last_rx{};
     bool deadline_armed = false, deadline_missed = false;
-    std::uint64_t count = 0;
     // transmit
     unsigned sync_count = 0;
     bool triggered = false;

@@ -16,7 +16,6 @@ class SyncProducer {
   // The next SYNC frame (advances the counter).
   can::Frame next();
   std::uint8_t counter_overflow() const { return overflow_; }
-  void reset_counter() { counter_ = 1; }
 
  private:
   std::uint32_t cob_id_;

@@ -118,7 +118,6 @@ class X2Device {
   canopen::Cia402Request request(int joint, canopen::Cia402Goal goal, Time now);
   Requests enable(Time now) { return request(canopen::Cia402Goal::OperationEnabled, now); }
   Requests disable(Time now) { return request(canopen::Cia402Goal::SwitchedOn, now); }
-  Requests quick_stop(Time now) { return request(canopen::Cia402Goal::QuickStop, now); }
   Requests fault_reset(Time now) { return request(canopen::Cia402Goal::FaultReset, now); }
   const canopen::Cia402Drive& drive(int joint) const { return *drives_[joint]; }
 

@@ -98,7 +98,6 @@ class SessionWriter {
   bool failed() const noexcept { return failed_.load(std::memory_order_acquire); }
   bool overflowed() const noexcept { return rows_.overflowed() || events_.overflowed(); }
   std::uint64_t dropped_rows() const noexcept { return rows_.dropped(); }
-  std::uint64_t dropped_events() const noexcept { return events_.dropped(); }
   std::uint64_t rows_written() const noexcept { return rows_written_.load(); }
   std::string failure_message() const;  // not real-time; empty while healthy
 

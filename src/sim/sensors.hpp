@@ -86,7 +86,6 @@ class SensorModel {
   // Fault injection (exodyad-safety(7)). A stuck gauge repeats its last reading; a saturated one
   // reads +-strain_limit. Buttons default to: green (dead-man) held, the others released.
   void set_gauge_fault(int joint, GaugeFault fault, bool positive = true);
-  GaugeFault gauge_fault(int joint) const { return gauge_fault_[joint]; }
   void set_button(Button button, bool pressed) { buttons_[static_cast<int>(button)] = pressed; }
   bool button(Button button) const { return buttons_[static_cast<int>(button)]; }
   // The gauges' offset errors (Nm) drawn at construction: what start-up zeroing must find.

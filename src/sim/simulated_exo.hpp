@@ -141,9 +141,6 @@ class SimulatedExo {
   void saturate_strain_gauge(int joint, bool positive = true) {
     sensor_model_.set_gauge_fault(joint, GaugeFault::Saturated, positive);
   }
-  void clear_strain_gauge_fault(int joint) {
-    sensor_model_.set_gauge_fault(joint, GaugeFault::None);
-  }
   // An external torque on the backpack pitch (a push; positive tilts forward), Nm; 0 removes it.
   void set_backpack_torque(double torque) { external_pitch_torque_ = torque; }
   // Forces the backpack toward a pitch (rad) with a stiff spring-damper (someone tilting it),

@@ -344,12 +344,6 @@ void Walker::reference(Vec5& q, Vec5& qd) const {
   qd = beta * phase_rate_ * dqp;
 }
 
-double Walker::stance_weight(Leg leg) const {
-  const double beta = smoothstep(onset_);
-  const double offset = leg == Leg::Left ? 0.0 : 0.5;
-  return (1 - beta) + beta * stance_weight_at(phase_ - offset, user_.stance_fraction);
-}
-
 void Walker::set_visual_reference(const VisualReference& v) {
   const auto fail = [this](const std::string& what) {
     throw std::invalid_argument("walker '" + user_.name + "': visual reference: " + what);

@@ -153,8 +153,6 @@ class Walker {
 
   // Reference posture and velocity at the current phase (pitch = trunk lean).
   void reference(Vec5& q, Vec5& qd) const;
-  // Weight of the stance impedance of a leg (1 in stance, 0 in swing, smooth in between).
-  double stance_weight(model::Leg leg) const;
 
   void set_visual_reference(const VisualReference& reference);
   void clear_visual_reference() { visual_target_ = 0, visual_dead_time_ = 0; }
