@@ -7,12 +7,13 @@
 #include <sstream>
 
 #include "analysis/gnuplot.hpp"
+#include "model/names.hpp"
 
 namespace exodyad::analysis {
 namespace {
 
 constexpr double kDeg = 180.0 / std::numbers::pi;
-const char* const kJointName[2] = {"hip", "knee"};
+constexpr auto& kJointName = model::kJointKinds;
 const char* const kColorA = "'#1f77b4'";
 const char* const kColorB = "'#d62728'";
 

@@ -6,13 +6,15 @@
 #include <numbers>
 #include <sstream>
 
+#include "model/names.hpp"
+
 namespace exodyad::analysis {
 namespace {
 
 constexpr double kDeg = 180.0 / std::numbers::pi;
 const char* const kUser[2] = {"A", "B"};
-const char* const kJoint[2] = {"hip", "knee"};
-const char* const kLeg[2] = {"L", "R"};
+constexpr auto& kJoint = model::kJointKinds;
+constexpr auto& kLeg = model::kLegTokens;
 
 std::string csv_field(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;

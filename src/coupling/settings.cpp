@@ -3,12 +3,9 @@
 #include <cmath>
 #include <sstream>
 
-namespace exodyad::coupling {
+#include "model/names.hpp"
 
-const char* joint_name(int joint) {
-  static constexpr const char* kNames[4] = {"left hip", "left knee", "right hip", "right knee"};
-  return joint >= 0 && joint < 4 ? kNames[joint] : "?";
-}
+namespace exodyad::coupling {
 
 const char* to_string(Space space) {
   switch (space) {
@@ -99,7 +96,7 @@ Reason check_gains(const std::string& name, const Gains& g, const CouplingLimits
                    bool competitive) {
   static constexpr const char* kAxes[2] = {"x", "y"};
   for (int j = 0; j < 4; ++j) {
-    const char* jn = joint_name(j);
+    const char* jn = model::joint_text(j);
     if (auto r =
             check_range({indexed(name + ".joint.K", jn), "Nm/rad"}, g.joint.K[j], 0,
                         lim.joint_k_max, lim.joint_k_min_competitive, lim.joint_k_max, competitive))

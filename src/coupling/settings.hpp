@@ -24,7 +24,6 @@ using model::Vec5;
 
 // Index of an actuated joint in a Vec4: [hip_L, knee_L, hip_R, knee_R] = q[1..4].
 enum Joint : int { kHipL = 0, kKneeL = 1, kHipR = 2, kKneeR = 3 };
-const char* joint_name(int joint);  // "left hip", ...
 
 inline constexpr double deg(double degrees) { return degrees * std::numbers::pi / 180.0; }
 

@@ -3,4 +3,4 @@
 exodyad_add_layer(devices
   SOURCES x2_config.cpp x2_layout.cpp technaid_imu.cpp bus_frames.cpp x2_device.cpp
           x2_startup.cpp x2_drive_setup.cpp x2_drive_objects.cpp x2_probe.cpp x2_reading.cpp
-  DEPS exodyad::canopen)
+  DEPS exodyad::canopen PRIVATE exodyad::model)

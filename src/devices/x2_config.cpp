@@ -5,6 +5,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "model/names.hpp"
+
 namespace exodyad::devices {
 
 namespace {
@@ -172,11 +174,7 @@ const char* to_string(NodeRole role) {
   return "unknown node";
 }
 
-const char* joint_name(int joint) {
-  static constexpr const char* kNames[kJoints] = {"left hip", "left knee", "right hip",
-                                                  "right knee"};
-  return joint >= 0 && joint < kJoints ? kNames[joint] : "?";
-}
+const char* joint_name(int joint) { return model::joint_text(joint); }
 
 const char* foot_name(int foot) { return foot == 0 ? "left foot" : foot == 1 ? "right foot" : "?"; }
 

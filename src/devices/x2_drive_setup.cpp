@@ -12,6 +12,7 @@
 #include "devices/units.hpp"
 #include "devices/x2_device.hpp"
 #include "devices/x2_drive_objects.hpp"
+#include "model/names.hpp"
 
 namespace exodyad::devices {
 
@@ -103,10 +104,8 @@ std::string check_drive(DriveSdo& d, const X2Config& c, int joint) {
   const auto want =
       static_cast<std::uint32_t>(std::lround(c.drives[joint].motor_rated_torque * 1000));
   if (rated != want) {
-    std::string key = joint_name(joint);  // the description's key: left_hip
-    for (char& ch : key) ch = ch == ' ' ? '_' : ch;
     return d.where() + "0x6076 motor rated torque reads " + std::to_string(rated) +
-           " mNm, the description's drives." + key + ".motor_rated_torque is " +
+           " mNm, the description's drives." + model::joint_key(joint) + ".motor_rated_torque is " +
            std::to_string(want) +
            " mNm: every torque would be scaled by the wrong unit (set motor_rated_torque to what "
            "the drive says, or check the drive)";

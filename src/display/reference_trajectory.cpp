@@ -7,6 +7,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "model/names.hpp"
+
 namespace exodyad::display {
 namespace {
 
@@ -49,8 +51,8 @@ void check_sample(const ReferenceSample& s, const ReferenceSample* previous,
 }
 
 std::optional<model::Leg> parse_leg(std::string_view v, const std::string& name, int line) {
-  if (v == "left") return model::Leg::Left;
-  if (v == "right") return model::Leg::Right;
+  for (std::size_t i = 0; i < model::kLegTexts.size(); ++i)
+    if (v == model::kLegTexts[i]) return static_cast<model::Leg>(i);
   if (v == "either") return std::nullopt;
   fail_at(name, line, "leg must be left, right or either (got '" + std::string(v) + "')");
 }

@@ -4,9 +4,37 @@
 #include <charconv>
 #include <cstddef>
 #include <cstring>
+#include <string_view>
+
+#include "model/names.hpp"
 
 namespace exodyad::log {
 namespace {
+
+// The per-coordinate column names: a prefix and the model's coordinate token ("q_" "hip_l"),
+// joined at compile time so the table stays static and the names cannot drift from the model's.
+struct ColumnName {
+  char text[24] = {};
+};
+constexpr std::array<ColumnName, model::kCoordCount> coord_columns(std::string_view prefix) {
+  std::array<ColumnName, model::kCoordCount> names{};
+  for (int i = 0; i < model::kCoordCount; ++i) {
+    const std::string_view token = model::kCoordTokens[static_cast<std::size_t>(i)];
+    ColumnName& n = names[static_cast<std::size_t>(i)];
+    std::size_t k = 0;
+    for (char ch : prefix) n.text[k++] = ch;  // out of bounds fails the compilation
+    for (char ch : token) n.text[k++] = ch;
+  }
+  return names;
+}
+constexpr auto kQ = coord_columns("q_");
+constexpr auto kQd = coord_columns("qd_");
+constexpr auto kTauInt = coord_columns("tau_int_");
+constexpr auto kTauDes = coord_columns("tau_des_");
+constexpr auto kTauMotor = coord_columns("tau_motor_");
+constexpr auto kCouplingK = coord_columns("coupling_k_");
+constexpr auto kCouplingC = coord_columns("coupling_c_");
+constexpr auto kCouplingQ0 = coord_columns("coupling_q0_");
 
 // offsetof on a standard-layout type (static_assert in tick_row.hpp).
 #define EXODYAD_COL(name, unit, type, member, required) \
@@ -15,17 +43,17 @@ namespace {
   ColumnSpec {                                                                             \
     name, unit, FieldType::F64, offsetof(TickRow, member) + (i) * sizeof(double), required \
   }
-#define EXODYAD_Q5(prefix, unit, member, required)             \
-  EXODYAD_ARR(prefix "pitch", unit, member, 0, required),      \
-      EXODYAD_ARR(prefix "hip_l", unit, member, 1, required),  \
-      EXODYAD_ARR(prefix "knee_l", unit, member, 2, required), \
-      EXODYAD_ARR(prefix "hip_r", unit, member, 3, required),  \
-      EXODYAD_ARR(prefix "knee_r", unit, member, 4, required)
-#define EXODYAD_J4(prefix, unit, member)                    \
-  EXODYAD_ARR(prefix "hip_l", unit, member, 0, false),      \
-      EXODYAD_ARR(prefix "knee_l", unit, member, 1, false), \
-      EXODYAD_ARR(prefix "hip_r", unit, member, 2, false),  \
-      EXODYAD_ARR(prefix "knee_r", unit, member, 3, false)
+#define EXODYAD_Q5(names, unit, member, required)            \
+  EXODYAD_ARR(names[0].text, unit, member, 0, required),     \
+      EXODYAD_ARR(names[1].text, unit, member, 1, required), \
+      EXODYAD_ARR(names[2].text, unit, member, 2, required), \
+      EXODYAD_ARR(names[3].text, unit, member, 3, required), \
+      EXODYAD_ARR(names[4].text, unit, member, 4, required)
+#define EXODYAD_J4(names, unit, member)                   \
+  EXODYAD_ARR(names[1].text, unit, member, 0, false),     \
+      EXODYAD_ARR(names[2].text, unit, member, 1, false), \
+      EXODYAD_ARR(names[3].text, unit, member, 2, false), \
+      EXODYAD_ARR(names[4].text, unit, member, 3, false)
 #define EXODYAD_XY(prefix, unit, member) \
   EXODYAD_ARR(prefix "x", unit, member, 0, false), EXODYAD_ARR(prefix "y", unit, member, 1, false)
 
@@ -38,19 +66,19 @@ const std::array kColumns{
     EXODYAD_COL("stance_factor", "1", F64, stance_factor, false),
     EXODYAD_COL("heel_strike", "-", Bool, heel_strike, true),
     EXODYAD_COL("heel_strike_leg", "-", Leg, heel_strike_leg, true),
-    EXODYAD_Q5("q_", "rad", q, true),
-    EXODYAD_Q5("qd_", "rad/s", qd, false),
-    EXODYAD_Q5("tau_int_", "Nm", tau_int, false),
-    EXODYAD_Q5("tau_des_", "Nm", tau_int_desired, false),
-    EXODYAD_J4("tau_motor_", "Nm", tau_motor),
+    EXODYAD_Q5(kQ, "rad", q, true),
+    EXODYAD_Q5(kQd, "rad/s", qd, false),
+    EXODYAD_Q5(kTauInt, "Nm", tau_int, false),
+    EXODYAD_Q5(kTauDes, "Nm", tau_int_desired, false),
+    EXODYAD_J4(kTauMotor, "Nm", tau_motor),
     EXODYAD_ARR("foot_force_l", "N", foot_force, 0, false),
     EXODYAD_ARR("foot_force_r", "N", foot_force, 1, false),
     EXODYAD_COL("limits_active", "-", Hex32, limits_active, false),
     EXODYAD_COL("solver_status", "1", I16, solver_status, false),
     EXODYAD_COL("solver_iterations", "1", U16, solver_iterations, false),
-    EXODYAD_J4("coupling_k_", "Nm/rad", coupling_k),
-    EXODYAD_J4("coupling_c_", "Nm s/rad", coupling_c),
-    EXODYAD_J4("coupling_q0_", "rad", coupling_q0),
+    EXODYAD_J4(kCouplingK, "Nm/rad", coupling_k),
+    EXODYAD_J4(kCouplingC, "Nm s/rad", coupling_c),
+    EXODYAD_J4(kCouplingQ0, "rad", coupling_q0),
     EXODYAD_XY("task_k_", "N/m", task_k),
     EXODYAD_XY("task_c_", "N s/m", task_c),
     EXODYAD_XY("task_r0_", "m", task_r0),
@@ -72,8 +100,7 @@ const std::array kColumns{
 #undef EXODYAD_J4
 #undef EXODYAD_XY
 
-constexpr std::array<const char*, 4> kContactTokens{"flying", "left_stance", "right_stance",
-                                                    "double_stance"};
+using model::kContactTokens;
 constexpr std::array<const char* const, 10> kEventColumns{
     "time", "tick", "trial", "exo", "kind", "source", "key", "old_value", "new_value", "text"};
 
@@ -166,10 +193,11 @@ bool parse_field(const ColumnSpec& c, std::string_view s, TickRow& row, std::str
       error = bad(c, s, "0 or 1");
       return false;
     case FieldType::Leg:
-      if (s == "L" || s == "R") {
-        field<model::Leg>(row, c.offset) = s == "L" ? model::Leg::Left : model::Leg::Right;
-        return true;
-      }
+      for (std::size_t i = 0; i < model::kLegTokens.size(); ++i)
+        if (s == model::kLegTokens[i]) {
+          field<model::Leg>(row, c.offset) = static_cast<model::Leg>(i);
+          return true;
+        }
       error = bad(c, s, "L or R");
       return false;
     case FieldType::F64:
@@ -252,7 +280,8 @@ std::size_t format_tick_row(const TickRow& row, char* buf) noexcept {
         *p++ = field<bool>(row, c.offset) ? '1' : '0';
         break;
       case FieldType::Leg:
-        *p++ = field<model::Leg>(row, c.offset) == model::Leg::Left ? 'L' : 'R';
+        p = put_text(p,
+                     model::kLegTokens[static_cast<std::size_t>(field<model::Leg>(row, c.offset))]);
         break;
       case FieldType::F64:
         p = put_double(p, field<double>(row, c.offset));

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "log/session_info.hpp"
+#include "model/names.hpp"
 
 namespace exodyad::log {
 namespace {
@@ -55,7 +56,7 @@ json trial_json(const TrialRecord& t) {
           {"feedback",
            {{"enabled", i.feedback.enabled},
             {"user", i.feedback.user == 0 ? "A" : "B"},
-            {"leg", i.feedback.left_leg ? "left" : "right"},
+            {"leg", model::kLegTexts[i.feedback.left_leg ? 0 : 1]},
             {"scale_x", i.feedback.scale_x},
             {"scale_y", i.feedback.scale_y}}},
           {"file", t.file},
@@ -152,8 +153,7 @@ class Reader {
     i.feedback.enabled = boolean(field(f, wf, "enabled"), wf + ".enabled");
     i.feedback.user = static_cast<int>(
         name(field(f, wf, "user"), wf + ".user", std::array<const char*, 2>{"A", "B"}));
-    i.feedback.left_leg =
-        name(field(f, wf, "leg"), wf + ".leg", std::array<const char*, 2>{"left", "right"}) == 0;
+    i.feedback.left_leg = name(field(f, wf, "leg"), wf + ".leg", model::kLegTexts) == 0;
     i.feedback.scale_x = number(field(f, wf, "scale_x"), wf + ".scale_x");
     i.feedback.scale_y = number(field(f, wf, "scale_y"), wf + ".scale_y");
     r.file = string(field(t, w, "file"), w + ".file");

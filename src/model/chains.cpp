@@ -6,9 +6,11 @@
 #include <kdl/rotationalinertia.hpp>
 #include <kdl/segment.hpp>
 
+#include "model/names.hpp"
+
 namespace exodyad::model {
 
-const char* to_string(Leg leg) { return leg == Leg::Left ? "left" : "right"; }
+const char* to_string(Leg leg) { return kLegTexts[static_cast<std::size_t>(leg)]; }
 
 const char* to_string(Support support) {
   switch (support) {
@@ -23,17 +25,8 @@ const char* to_string(Support support) {
 }
 
 const char* to_string(Contact contact) {
-  switch (contact) {
-    case Contact::Flying:
-      return "flying";
-    case Contact::LeftStance:
-      return "left stance";
-    case Contact::RightStance:
-      return "right stance";
-    case Contact::DoubleStance:
-      return "double stance";
-  }
-  return "?";
+  const auto i = static_cast<std::size_t>(contact);
+  return i < kContactTexts.size() ? kContactTexts[i] : "?";
 }
 
 const char* to_string(Body body) {

@@ -8,6 +8,7 @@
 #include "canopen/sync.hpp"
 #include "devices/units.hpp"
 #include "devices/x2_layout.hpp"
+#include "model/names.hpp"
 
 namespace exodyad::sim {
 
@@ -166,7 +167,7 @@ X2Nodes::X2Nodes(const dev::X2Config& hw, SimulatedExo& exo, const canopen::Time
     canopen::SlaveConfig c;
     c.node_id = hw_.drive_nodes[j];
     c.device_type = kDeviceTypeDrive;
-    c.device_name = std::string("X2 drive, ") + dev::joint_name(j) + " (simulated)";
+    c.device_name = std::string("X2 drive, ") + model::joint_text(j) + " (simulated)";
     c.serial = c.node_id;
     c.cia402 = true;
     c.pdo_changes_in_operational = fw.pdo_changes_in_operational;
@@ -186,7 +187,7 @@ X2Nodes::X2Nodes(const dev::X2Config& hw, SimulatedExo& exo, const canopen::Time
   for (int j = 0; j < dev::kJoints; ++j) {
     const NodeId id = hw_.strain_nodes[j];
     nodes_.push_back(make_sensor(
-        id, kDeviceTypeSensor, std::string("X2 strain gauge, ") + dev::joint_name(j),
+        id, kDeviceTypeSensor, std::string("X2 strain gauge, ") + model::joint_text(j),
         hw_.strain_pdo.value_index, false, 2, dev::sensor_tpdo(id, hw_.strain_pdo), fw));
   }
   for (int f = 0; f < dev::kFeet; ++f) {
