@@ -24,7 +24,6 @@ using model::Vec5;
 
 // Index of an actuated joint in a Vec4: [hip_L, knee_L, hip_R, knee_R] = q[1..4].
 enum Joint : int { kHipL = 0, kKneeL = 1, kHipR = 2, kKneeR = 3 };
-const char* joint_name(int joint);  // "left hip", ...
 
 inline constexpr double deg(double degrees) { return degrees * std::numbers::pi / 180.0; }
 
@@ -95,7 +94,7 @@ struct CouplingSettings {
 };
 
 struct CouplingLimits {
-  // Cooperative ranges: the paper's coupling UI (X2-FACTS.md, "The paper's coupling node").
+  // Cooperative ranges: the lab's coupling UI (docs/hardware.md, The paper's coupling).
   double joint_k_max = 100;       // Nm/rad
   double joint_c_max = 40;        // Nm s/rad
   double joint_q0_max = deg(30);  // |q0|, rad
@@ -110,7 +109,7 @@ struct CouplingLimits {
   double tank_capacity_max = 10;              // J
   double fade_time_max = 2;                   // s
   // Saturation of each desired tau_int component per exo, Nm: the joints at the X2's rated
-  // continuous torque (about 39 Nm, X2-FACTS.md), the backpack entry at two hips' worth.
+  // continuous torque (about 39 Nm = 0.319 Nm x 122.5), the backpack entry at two hips' worth.
   Vec5 torque_limit_a = (Vec5() << 78, 39, 39, 39, 39).finished();
   Vec5 torque_limit_b = (Vec5() << 78, 39, 39, 39, 39).finished();
 };

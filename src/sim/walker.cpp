@@ -47,7 +47,7 @@ double load_share_at(double leg_phase, double stance_fraction) {
 
 double lowest_ankle_height(const GaitPattern& pattern, double trunk_lean, double thigh_length,
                            double shank_length) {
-  // The ankle relative to the hip, gravity-aligned (CONTRACTS.md: thigh = hip - pitch, shank =
+  // The ankle relative to the hip, gravity-aligned (absolute thigh = hip - pitch, shank =
   // thigh - knee), over the pattern's cycle at the display's sampling.
   double lowest = 0;
   LegReference l;
@@ -342,12 +342,6 @@ void Walker::reference(Vec5& q, Vec5& qd) const {
   blended_reference(phase_, qp, dqp, ddqp);
   q = (1 - beta) * standing_q_ + beta * qp;
   qd = beta * phase_rate_ * dqp;
-}
-
-double Walker::stance_weight(Leg leg) const {
-  const double beta = smoothstep(onset_);
-  const double offset = leg == Leg::Left ? 0.0 : 0.5;
-  return (1 - beta) + beta * stance_weight_at(phase_ - offset, user_.stance_fraction);
 }
 
 void Walker::set_visual_reference(const VisualReference& v) {

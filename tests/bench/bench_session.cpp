@@ -1,4 +1,4 @@
-// A whole session as `exodyad run --fast` runs it (issue 8): hw/sim-dyad.lua, the protocol on the
+// A whole session as `exodyad run --fast` runs it: hw/sim-dyad.lua, the protocol on the
 // script thread through script::EngineHost, the engine on the stepped clock in lockstep with the
 // simulated dyad, the session folder written (trial CSVs, events.csv, session.json, fdatasync at
 // each flush). Counters: x_realtime = session (engine) seconds per wall second; rows_per_s = CSV
