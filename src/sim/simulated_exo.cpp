@@ -113,6 +113,7 @@ void SimulatedExo::step(const Vec4& command) {
     u[j] = std::clamp(c, -m, m);
     if (u[j] != command[j]) truth_.motor_saturated |= static_cast<std::uint8_t>(1u << j);
   }
+  visual_mailbox_.deliver_to(*walker_);
   const double dt = config_.control_period;
   walker_->begin_period(-truth_.tau_int.tail<4>(), dt);
   truth_.heel_strike = false;

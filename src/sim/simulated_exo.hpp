@@ -45,6 +45,7 @@
 #include "sim/impact.hpp"
 #include "sim/sensors.hpp"
 #include "sim/user_profile.hpp"
+#include "sim/visual_mailbox.hpp"
 #include "sim/walker.hpp"
 
 namespace exodyad::sim {
@@ -136,7 +137,18 @@ class SimulatedExo {
   // Joint positions in the treadmill frame (x forward, y up, belt at y = 0). Diagnostics.
   void world_joint_positions(model::JointPositions& out);
 
-  // Fault injection (issue 11).
+  // Visual feedback: the path the display shows this exo's user, from any one thread; the user
+  // sees it from the next control period on (step() empties the mailbox first). show: throws
+  // std::invalid_argument, before anything is queued, for a path the walker refuses.
+  void show_visual_reference(const VisualReference& reference) {
+    walker_->check_visual_reference(reference);
+    visual_mailbox_.post_show(reference);
+  }
+  void clear_visual_reference() { visual_mailbox_.post_clear(); }
+  // Shown paths a newer one replaced before the user saw them (a producer faster than the plant).
+  std::uint64_t visual_references_dropped() const { return visual_mailbox_.dropped(); }
+
+  // Fault injection (the supervisor's tests, exodyad-safety(7)).
   void stick_strain_gauge(int joint) { sensor_model_.set_gauge_fault(joint, GaugeFault::Stuck); }
   void saturate_strain_gauge(int joint, bool positive = true) {
     sensor_model_.set_gauge_fault(joint, GaugeFault::Saturated, positive);
@@ -164,6 +176,7 @@ class SimulatedExo {
   std::unique_ptr<const model::ExoModel> exo_, plant_, body_;
   std::unique_ptr<model::ModelData> exo_data_, plant_data_;
   std::unique_ptr<Walker> walker_;
+  VisualMailbox visual_mailbox_;
   SensorModel sensor_model_;
   SimulatedSensors sensors_;
   PlantTruth truth_;

@@ -350,19 +350,23 @@ double Walker::stance_weight(Leg leg) const {
   return (1 - beta) + beta * stance_weight_at(phase_ - offset, user_.stance_fraction);
 }
 
-void Walker::set_visual_reference(const VisualReference& v) {
+void Walker::check_visual_reference(const VisualReference& v) const {
   const auto fail = [this](const std::string& what) {
     throw std::invalid_argument("walker '" + user_.name + "': visual reference: " + what);
   };
   if (!(v.gain >= 0 && v.gain <= 1)) fail("gain must be in [0, 1]");
   if (!(v.time_constant > 0)) fail("time_constant must be > 0 s");
   if (!(v.delay >= 0 && v.delay <= 2)) fail("delay must be in [0, 2] s");
-  const double lt = body_.thigh_length(), ls = body_.shank_length();
   for (int i = 0; i < VisualReference::kSamples; ++i) {
     if (!v.ankle[i].allFinite() || v.ankle[i].norm() < 1e-3) {
       fail("ankle sample " + std::to_string(i) + " is not finite or at the hip");
     }
   }
+}
+
+void Walker::set_visual_reference(const VisualReference& v) {
+  check_visual_reference(v);
+  const double lt = body_.thigh_length(), ls = body_.shank_length();
   // The ground (walker.hpp): the loop's lowest point goes where the user's own ankle is lowest,
   // his stance foot on the belt.
   double shown_lowest = v.ankle[0].y();

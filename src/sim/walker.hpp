@@ -156,6 +156,8 @@ class Walker {
   // Weight of the stance impedance of a leg (1 in stance, 0 in swing, smooth in between).
   double stance_weight(model::Leg leg) const;
 
+  // Throws std::invalid_argument naming what set_visual_reference() would refuse.
+  void check_visual_reference(const VisualReference& reference) const;
   void set_visual_reference(const VisualReference& reference);
   void clear_visual_reference() { visual_target_ = 0, visual_dead_time_ = 0; }
   double visual_weight() const { return visual_weight_; }

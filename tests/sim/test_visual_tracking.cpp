@@ -216,5 +216,33 @@ TEST(VisualTracking, UnidirectionalTrialMakesTheFollowerAsymmetricToo) {
   EXPECT_GT(uni.follower.ankle_x_range[0], uni.follower.ankle_x_range[1]);
 }
 
+// The shown path reaches the user through the plant's mailbox: from the next control period on,
+// never in between; a producer faster than the plant loses the oldest messages, counted, never
+// the newest; a path the walker would refuse is refused when it is shown, not in the plant.
+TEST(VisualTracking, AShownPathReachesTheUserAtThePlantsNextPeriodThroughItsMailbox) {
+  testing::TransparentWalker a(testing::default_config(42), paper_user_a());
+  VisualReference v = visual_reference(*paper_reference());
+  v.delay = 0;  // the weight moves in the first period that has the path
+  a.exo.show_visual_reference(v);
+  EXPECT_EQ(a.exo.walker().visual_weight(), 0.0) << "taken before the plant's period";
+  a.step();
+  const double shown = a.exo.walker().visual_weight();
+  EXPECT_GT(shown, 0.0);
+  EXPECT_EQ(a.exo.visual_references_dropped(), 0u);
+
+  // Full: the newest (a clear, last) is kept and the oldest show is dropped.
+  for (int i = 0; i < VisualMailbox::kCapacity; ++i) a.exo.show_visual_reference(v);
+  a.exo.clear_visual_reference();
+  EXPECT_EQ(a.exo.visual_references_dropped(), 1u);
+  a.step();
+  EXPECT_LT(a.exo.walker().visual_weight(), shown) << "the clear, posted last, was lost";
+
+  VisualReference at_hip = v;
+  at_hip.ankle[7] = Vec2::Zero();
+  EXPECT_THROW(a.exo.show_visual_reference(at_hip), std::invalid_argument);
+  for (int i = 0; i < VisualMailbox::kCapacity; ++i) a.exo.clear_visual_reference();
+  EXPECT_EQ(a.exo.visual_references_dropped(), 1u) << "the refused path was queued";
+}
+
 }  // namespace
 }  // namespace exodyad::sim
