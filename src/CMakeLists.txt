@@ -10,7 +10,7 @@ function(exodyad_add_layer name)
 endfunction()
 
 foreach(layer can canopen model control coupling sim devices log analysis
-              engine script display cli)
+              engine backends script display cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/CMakeLists.txt)
     add_subdirectory(${layer})
   endif()

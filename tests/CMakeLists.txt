@@ -53,7 +53,8 @@ function(exodyad_add_benchmark name)
   set_property(GLOBAL APPEND PROPERTY EXODYAD_BENCHMARKS ${name})
 endfunction()
 
-set(_dirs can canopen model control coupling sim devices log analysis engine script display cli
+set(_dirs can canopen model control coupling sim devices log analysis engine backends script
+          display cli
           integration vcan man)
 if(EXODYAD_BENCHMARKS)
   list(APPEND _dirs bench)

@@ -6,6 +6,7 @@ target_link_libraries(exodyad PRIVATE exodyad_warnings)
 target_link_libraries(exodyad PRIVATE exodyad::can)
 target_link_libraries(exodyad PRIVATE exodyad::analysis)
 target_link_libraries(exodyad PRIVATE exodyad::script)
+target_link_libraries(exodyad PRIVATE exodyad::backends)
 # exodyad sim (issue 7 part B): the simulated dyad on named buses.
 target_sources(exodyad PRIVATE cmd_sim.cpp cmd_probe.cpp)
 target_link_libraries(exodyad PRIVATE exodyad::sim)

@@ -159,7 +159,7 @@ int simulated_run(const std::string& protocol, const script::HardwareDescription
   std::printf(
       "\nsimulated run (stepped clock, seed %llu): %zu trial%s, %.1f s simulated in "
       "%.1f s\n",
-      static_cast<unsigned long long>(sim.dyad.simulator.seed), session.trials.size(),
+      static_cast<unsigned long long>(sim.simulator.seed), session.trials.size(),
       session.trials.size() == 1 ? "" : "s", host->now(), wall);
   std::printf(
       "peak commanded torques, Nm (|desired interaction torque| the coupling asked, "

@@ -9,6 +9,7 @@
 #include <optional>
 #include <string>
 
+#include "backends/simulator_settings.hpp"
 #include "can/socketcan_bus.hpp"
 #include "can/virtual_bus.hpp"
 #include "cli/command.hpp"
@@ -125,13 +126,13 @@ struct SimulatedBench {
       probe_imu;
   std::unique_ptr<sim::SimDyad> dyad;
 
-  explicit SimulatedBench(const engine::DyadConfig& d) {
+  SimulatedBench(const engine::DyadConfig& d, const backends::SimulatorSettings& s) {
     sim::SimDyadConfig c;
     std::array<sim::RealTimeChannels, 2> ch{};
     for (int i = 0; i < 2; ++i) {
       c.hw[i] = d.exo[i].hw;
-      c.users[i] = d.simulator.users[i];
-      c.plant[i] = d.simulator.plant[i];
+      c.users[i] = s.users[i];
+      c.plant[i] = s.plant[i];
       if (c.plant[i].urdf.empty()) c.plant[i].urdf = d.urdf;
       c.plant[i].walking = false;
       main[i] = std::make_unique<can::VirtualBus>("sim-" + c.hw[i].name, d.exo[i].bitrate);
@@ -146,7 +147,7 @@ struct SimulatedBench {
         ch[i].imu = node_imu[i].get();
       }
     }
-    c.seed = d.simulator.seed;
+    c.seed = s.seed;
     c.control_period = d.period();
     dyad = sim::SimDyad::real_time(c, ch);
     dyad->start();
@@ -218,7 +219,7 @@ int run_probe(int argc, char** argv) {
   std::vector<devices::ProbeReport> reports;
   bool unreachable = false;
   try {
-    if (d.simulated) bench = std::make_unique<SimulatedBench>(d);
+    if (hw->simulated) bench = std::make_unique<SimulatedBench>(d, hw->simulator);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "exodyad probe: simulated dyad: %s\n", e.what());
     return kExitFailure;

@@ -157,8 +157,8 @@ int run_repl(int argc, char** argv) {
   std::optional<script::HardwareDescription> hw = load_hw_or_report(a.hw);
   if (!hw || !real_time_ready_or_report(*hw)) return kExitInvalid;
   if (a.seed) {
-    if (!hw->dyad.simulated) return usage_error("--seed needs the simulated dyad");
-    hw->dyad.simulator.seed = *a.seed;
+    if (!hw->simulated) return usage_error("--seed needs the simulated dyad");
+    hw->simulator.seed = *a.seed;
   }
   script::EngineHostOptions o;
   o.clock = engine::ClockKind::kRealTime;
@@ -180,7 +180,7 @@ int run_repl(int argc, char** argv) {
   }
   std::cout << "session: " << host->session_dir().string() << "\n"
             << "hardware: " << (hw->file.empty() ? hw->name : hw->file) << " ("
-            << (hw->dyad.simulated ? "simulated dyad" : "real exos") << ", real time)\n"
+            << (hw->simulated ? "simulated dyad" : "real exos") << ", real time)\n"
             << std::flush;
   try {
     host->start();

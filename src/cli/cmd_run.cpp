@@ -190,12 +190,12 @@ int run_run(int argc, char** argv) {
   // 1. The hardware description and the protocol's checks: nothing exists or moves before.
   std::optional<script::HardwareDescription> hw = load_hw_or_report(a.hw);
   if (!hw) return kExitInvalid;
-  if (a.fast && !hw->dyad.simulated)
+  if (a.fast && !hw->simulated)
     return usage_error("--fast needs the simulated dyad (" + hw->file +
                        " describes real exos, which run in real time)");
   if (a.seed) {
-    if (!hw->dyad.simulated) return usage_error("--seed needs the simulated dyad");
-    hw->dyad.simulator.seed = *a.seed;
+    if (!hw->simulated) return usage_error("--seed needs the simulated dyad");
+    hw->simulator.seed = *a.seed;
   }
   if (!a.fast && !real_time_ready_or_report(*hw)) return kExitInvalid;
   const script::PromptMode prompts = script::prompt_mode(a.yes, isatty(STDIN_FILENO) == 1);
@@ -207,7 +207,7 @@ int run_run(int argc, char** argv) {
   if (a.repl)
     if (const std::string why = ReplDuringRun::refusal(dry, a.yes); !why.empty())
       return usage_error(why);
-  if (!hw->dyad.simulated) {
+  if (!hw->simulated) {
     // What check does next, before real exos: the protocol on the simulated dyad, where its
     // callbacks see walking users' angles (the virtual clock's are all 0).
     std::cout << "checking the protocol on the simulated dyad first (as exodyad check)\n"
@@ -264,7 +264,7 @@ int run_run(int argc, char** argv) {
   std::ostringstream header;
   header << "session: " << host->session_dir().string() << "\n"
          << "hardware: " << (hw->file.empty() ? hw->name : hw->file) << " ("
-         << (hw->dyad.simulated ? "simulated dyad" : "real exos") << ", "
+         << (hw->simulated ? "simulated dyad" : "real exos") << ", "
          << (a.fast ? "stepped clock" : "real time") << ")\n"
          << "protocol: " << dry.timeline.protocol.name << ", " << dry.timeline.trials.size()
          << " trials, " << dry.timeline.end << " s; checks passed\n";

@@ -1,9 +1,6 @@
-# The real-time loop for the dyad: clocks, commands, supervisor, snapshot, log rows. The
-# simulator is one choice of bus backend (sim_backend.cpp is the only file that uses src/sim's
-# SimDyad; dyad_config.hpp names the simulator's plain configuration structs).
+# The real-time loop for the dyad: clocks, commands, supervisor, snapshot, log rows. It drives
+# whatever BusBackend it is given (src/backends builds them) and does not link the simulator.
 exodyad_add_layer(engine
   SOURCES dyad_config.cpp clock.cpp realtime.cpp supervisor.cpp engine.cpp engine_tick.cpp
           torque_states.cpp trial_book.cpp tick_log.cpp session_end.cpp command_handler.cpp
-          sim_backend.cpp socketcan_backend.cpp
-  DEPS exodyad::devices exodyad::control exodyad::coupling exodyad::log exodyad::sim
-       Threads::Threads)
+  DEPS exodyad::devices exodyad::control exodyad::coupling exodyad::log Threads::Threads)

@@ -1,19 +1,20 @@
 #pragma once
-// The engine's clocks (DESIGN.md "Clocks"). The same engine code runs on both:
+// The engine's clocks (docs/architecture.md, Clocks). The same engine code runs on both:
 //  - SteppedClock: ticks run back to back, time advances by exactly one period per tick;
 //    deterministic (the simulator in lockstep answers each SYNC before its send returns).
 //  - RealClock: absolute clock_nanosleep on CLOCK_MONOTONIC to the next period boundary, with
 //    overrun accounting: a tick that starts late runs at once; after a stall of one or more
 //    whole periods the missed periods are skipped (counted), never run back to back in a burst.
 //
-// An EngineClock is also the simulated nodes' time source (canopen::TimeSource) and the clock of
-// the devices' start-up (devices::StartupClock): one time base for everything.
+// An EngineClock is the clock of the devices' start-up (devices::StartupClock) and, through the
+// backend's adapter (src/backends), the simulated nodes' time source: one time base for
+// everything, without the engine knowing the slave side of CANopen.
 #include <chrono>
 #include <cstdint>
 #include <memory>
 
 #include "can/bus.hpp"
-#include "canopen/slave_node.hpp"
+#include "canopen/types.hpp"
 #include "devices/x2_device.hpp"
 
 namespace exodyad::engine {
@@ -29,13 +30,13 @@ struct ClockStats {
   Nanos max_lateness{0};       // the largest delay of a tick's start after its boundary
 };
 
-class EngineClock : public canopen::TimeSource, public devices::StartupClock {
+class EngineClock : public devices::StartupClock {
  public:
   explicit EngineClock(Nanos period) : period_(period) {}
   Nanos period() const override { return period_; }
   // now() (both bases): the current time. next_cycle(): waits for (real) or advances to
   // (stepped) the next tick and returns the tick's time (a period boundary).
-  Time now() const override = 0;  // overrides both bases' now()
+  Time now() const override = 0;
   Time next_cycle() override = 0;
   virtual bool stepped() const = 0;
   // Until when a tick at `tick_time` waits for its PDOs (can::Clock). Stepped: min() (the

@@ -6,7 +6,6 @@
 #include <cstdlib>
 #include <limits>
 #include <numbers>
-#include <set>
 #include <stdexcept>
 #include <string>
 
@@ -32,7 +31,7 @@ std::string exact(double v) {
 }
 
 [[noreturn]] void fail(const std::string& where, const std::string& why) {
-  throw std::invalid_argument("dyad: " + where + ": " + why);
+  refuse_config(where, why);
 }
 
 // Runs a lower layer's validate() and puts the exo's name in front of its message.
@@ -46,8 +45,8 @@ void nested(const std::string& where, F&& check) {
 }
 
 constexpr double kDeg = std::numbers::pi / 180.0;
-// The X2's mechanical range (X2-FACTS: the end stops homing runs to) and its drives' configured
-// velocity trip.
+// The X2's mechanical range (CORC X2Robot: the end stops homing runs to; docs/hardware.md,
+// Limits) and its drives' configured velocity trip.
 constexpr double kHipMin = -40 * kDeg, kHipMax = 120 * kDeg, kKneeMin = 0, kKneeMax = 120 * kDeg;
 constexpr double kVelocityTrip = 4.5;  // rad/s
 // Below this a check of a fault that lasts (a saturated gauge, a missing PDO) still fires while
@@ -273,7 +272,7 @@ std::vector<DyadConfig::Exceeded> DyadConfig::exceeded_real_exo_bounds() const {
 
 model::ModelParameters default_exo_model() {
   model::ModelParameters p;
-  p.rotor_inertia = model::Vec4::Constant(1.9);  // X2-FACTS: reflected rotor inertia per joint
+  p.rotor_inertia = model::Vec4::Constant(1.9);  // CORC's G: reflected rotor inertia per joint
   return p;
 }
 
@@ -285,13 +284,6 @@ const char* to_string(StopMode mode) {
       return "damping";
   }
   return "?";
-}
-
-std::array<sim::SimulatedExoConfig, kExos> SimulatorSettings::default_plants() {
-  std::array<sim::SimulatedExoConfig, kExos> p{};
-  // The paper's users walked unsynchronized without coupling: start B a third of a cycle later.
-  p[1].initial_phase = 0.3;
-  return p;
 }
 
 std::array<ExoConfig, kExos> DyadConfig::default_exos() {
@@ -312,7 +304,6 @@ void DyadConfig::validate() const {
   if (exo[0].hw.name == exo[1].hw.name)
     fail("exo names", "both exos are named '" + exo[0].hw.name + "'");
 
-  std::set<std::string> interfaces;
   for (int i = 0; i < kExos; ++i) {
     const ExoConfig& e = exo[i];
     const std::string w = "exo " + e.hw.name;
@@ -327,27 +318,6 @@ void DyadConfig::validate() const {
       fail(w + ": bitrate", "must be in [10000, 1000000] bit/s (got " + num(e.bitrate) + ")");
     if (!(e.model.rotor_inertia.allFinite() && (e.model.rotor_inertia.array() >= 0).all()))
       fail(w + ": model.rotor_inertia", "must be finite and >= 0 kg m^2");
-
-    const bool imu_channel = e.hw.imu.present && e.hw.imu.separate_channel;
-    const std::pair<const char*, const std::string*> channels[] = {
-        {"can_interface", &e.hw.can_interface}, {"imu_interface", &e.hw.imu_interface}};
-    for (int c = 0; c < (imu_channel ? 2 : 1); ++c) {
-      const std::string& name = *channels[c].second;
-      const std::string f = w + ": " + channels[c].first;
-      if (name.empty()) fail(f, "must name a CAN interface (or \"simulated\")");
-      const bool sim_name = name == kSimulatedInterface;
-      if (simulated && !sim_name)
-        fail(f, "the dyad is simulated, so every interface must be \"simulated\" (got '" + name +
-                    "')");
-      if (!simulated && sim_name)
-        fail(f,
-             "\"simulated\" needs the whole dyad simulated (simulated = true); a dyad of one "
-             "real and one simulated exo is not supported");
-      if (!sim_name && !interfaces.insert(name).second)
-        fail(f, "interface '" + name +
-                    "' is used twice; every channel needs its own interface (two masters on one "
-                    "bus would read each other's frames)");
-    }
   }
 
   nested("coupling_limits", [&] {
@@ -415,35 +385,23 @@ void DyadConfig::validate() const {
   }
 
   check_overrides(safety_overrides);
-  if (!simulated) {
-    validate_for_real_time();  // real exos never run on the stepped clock
-    for (const Exceeded& x : exceeded_real_exo_bounds()) {
-      if (overridden(x.key)) continue;
-      fail(field_of(*this, x.key),
-           x.value + " is beyond what real exos keep (" + x.bound->bound + "): " + x.bound->why +
-               "; to run anyway, override it with a reason: overrides = { [\"" + x.key +
-               "\"] = \"why\" } (exodyad-safety(7))");
-    }
-    for (const SafetyOverride& o : safety_overrides) {
-      bool needed = false;
-      for (const Exceeded& x : exceeded_real_exo_bounds()) needed = needed || x.key == o.key;
-      if (!needed)
-        fail("overrides." + o.key,
-             "overrides nothing: " + o.key + " keeps its bound; remove the override");
-    }
-  }
+}
 
-  if (simulated) {
-    for (int i = 0; i < kExos; ++i) {
-      const std::string w = "simulator: ";
-      nested(w + "users[" + std::to_string(i) + "]", [&] { simulator.users[i].validate(); });
-      nested(w + "plant[" + std::to_string(i) + "]", [&] {
-        sim::SimulatedExoConfig p = simulator.plant[i];
-        if (p.urdf.empty()) p.urdf = urdf;
-        p.control_period = period();
-        p.validate();
-      });
-    }
+void DyadConfig::validate_for_real_exos() const {
+  validate_for_real_time();  // real exos never run on the stepped clock
+  for (const Exceeded& x : exceeded_real_exo_bounds()) {
+    if (overridden(x.key)) continue;
+    fail(field_of(*this, x.key),
+         x.value + " is beyond what real exos keep (" + x.bound->bound + "): " + x.bound->why +
+             "; to run anyway, override it with a reason: overrides = { [\"" + x.key +
+             "\"] = \"why\" } (exodyad-safety(7))");
+  }
+  for (const SafetyOverride& o : safety_overrides) {
+    bool needed = false;
+    for (const Exceeded& x : exceeded_real_exo_bounds()) needed = needed || x.key == o.key;
+    if (!needed)
+      fail("overrides." + o.key,
+           "overrides nothing: " + o.key + " keeps its bound; remove the override");
   }
 }
 
@@ -459,15 +417,8 @@ bool DyadConfig::overridden(const std::string& key) const {
   return false;
 }
 
-DyadConfig simulated_dyad_defaults(const std::filesystem::path& urdf) {
-  DyadConfig c;
-  c.urdf = urdf;
-  c.simulated = true;
-  for (ExoConfig& e : c.exo) {
-    e.hw.can_interface = std::string(kSimulatedInterface);
-    e.hw.imu_interface = std::string(kSimulatedInterface);
-  }
-  return c;
+void refuse_config(const std::string& where, const std::string& why) {
+  throw std::invalid_argument("dyad: " + where + ": " + why);
 }
 
 }  // namespace exodyad::engine

@@ -7,8 +7,9 @@
 // Two exos, A (index 0) and B (index 1). Per exo: the X2's CAN description (devices::X2Config,
 // which also names its CAN interfaces), the controller's model of the exo, the estimator, WECC
 // (limits, friction, solver). Per dyad: the control rate, the bus-load ceiling, the URDF, the
-// coupling's limits, the supervisor, the real-time settings, and whether the dyad is the
-// built-in simulator (then with the simulated users and plants).
+// coupling's limits, the supervisor, the real-time settings, the safety overrides. Nothing here
+// says whether the buses lead to real X2s or to the simulated dyad: that is the bus backend's
+// business (src/backends checks the interface names and, for the simulator, its own settings).
 #include <array>
 #include <cstdint>
 #include <filesystem>
@@ -22,26 +23,23 @@
 #include "coupling/settings.hpp"
 #include "devices/x2_config.hpp"
 #include "model/model.hpp"
-#include "sim/simulated_exo.hpp"
-#include "sim/user_profile.hpp"
 
 namespace exodyad::engine {
 
 inline constexpr int kExos = 2;  // A = 0, B = 1
-// The interface name that puts an exo's channel on the built-in simulated dyad.
-inline constexpr std::string_view kSimulatedInterface = "simulated";
 
 // The controller's model of an X2: the URDF plus per-device overrides. Default: the URDF as is,
-// with the reflected rotor inertia of the X2's drives (X2-FACTS: 1.9 kg m^2 per joint).
+// with the reflected rotor inertia of the X2's drives (1.9 kg m^2 per joint, CORC's x2
+// configuration; docs/hardware.md, Model parameters).
 model::ModelParameters default_exo_model();
 
 struct ExoConfig {
   // CAN nodes, drive mapping (counts, signs, offsets), strain-gauge and foot calibration, handle,
   // IMU, heartbeats, start-up timeouts, PDO supervision (max_missing_cycles: a PDO missing for
   // more than this many consecutive ticks is a fault, default 3). hw.name names the exo in every
-  // message ("A", "B"). hw.can_interface / hw.imu_interface: SocketCAN interface names, or
-  // "simulated" for the built-in simulator (DyadConfig::simulated). The IMU interface is used
-  // only when hw.imu.present and hw.imu.separate_channel.
+  // message ("A", "B"). hw.can_interface / hw.imu_interface: the channels' names as the bus
+  // backend reads them (SocketCAN interfaces, or "simulated" for the built-in simulator). The
+  // IMU interface is used only when hw.imu.present and hw.imu.separate_channel.
   devices::X2Config hw;
   std::uint32_t bitrate = 1'000'000;  // bit/s of this exo's channels (bus load), default 1 Mbit/s
   // The controller's model (overrides of the URDF; rotor_inertia is also WECC's, see below).
@@ -123,22 +121,6 @@ struct RealTimeConfig {
   double pdo_wait_fraction = 0.75;
 };
 
-// The built-in simulated dyad (src/sim), used when DyadConfig::simulated.
-struct SimulatorSettings {
-  std::array<sim::UserProfile, kExos> users{sim::paper_user_a(), sim::paper_user_b()};
-  // The plants: the simulated exos' own parameters (plant[i].exo, exo_mass_scale: the model
-  // error the controller does not know), friction, sensors (noise, offsets), initial walker
-  // phase. plant[i].urdf empty = DyadConfig::urdf. control_period and seed are set by the
-  // engine (from rate_hz and `seed`).
-  std::array<sim::SimulatedExoConfig, kExos> plant = default_plants();
-  std::uint64_t seed = 1;  // all of the simulator's randomness; same seed, same session
-  // true (default): the users stand still during start-up (the strain gauges are zeroed
-  // unloaded) and start walking when start-up is done; false: plant[i].walking as given.
-  bool stand_during_startup = true;
-
-  static std::array<sim::SimulatedExoConfig, kExos> default_plants();
-};
-
 // A bound that a dyad of real exos keeps unless its description overrides it by name
 // (exodyad-safety(7), SAFETY OVERRIDES): below it, a check of the supervisor, a heartbeat, the
 // handle or the drive's own torque trip still does its work; beyond it, it is as good as off.
@@ -175,11 +157,6 @@ struct DyadConfig {
   coupling::CouplingLimits coupling_limits;
   SupervisorConfig supervisor;
   RealTimeConfig realtime;
-  // true: both exos are the built-in simulated dyad on in-process buses (every interface name
-  // must then be "simulated"); false: real interfaces (none may be "simulated"). Default false:
-  // simulated_dyad_defaults() sets it.
-  bool simulated = false;
-  SimulatorSettings simulator;
   // The real-exo bounds this dyad is allowed to exceed, each with its reason. Every key must
   // name a bound of real_exo_bounds() (per exo: "A." or "B." before it); on real exos every
   // override must be needed (a stale one is refused). The simulated dyad ignores them.
@@ -187,10 +164,13 @@ struct DyadConfig {
 
   static std::array<ExoConfig, kExos> default_exos();  // names "A" and "B"
 
-  // Throws std::invalid_argument "dyad: exo A: can_interface: ..." naming the field and why.
-  // On real exos also every RealExoBound that is exceeded and not overridden, and the Ipopt
-  // solver (not for the real-time loop).
+  // Throws std::invalid_argument "dyad: exo A: wecc: ..." naming the field and why: what every
+  // dyad must satisfy, whatever drives it. The interface names are the backend's to check.
   void validate() const;
+  // What real exos keep beyond validate() (the SocketCAN backend checks it): every RealExoBound
+  // that is exceeded and not overridden, every override needed, and validate_for_real_time()
+  // (real exos never run on the stepped clock). Throws as validate().
+  void validate_for_real_exos() const;
   // What the real-time loop needs beyond validate() (the simulated dyad in real time, `exodyad
   // repl`, `exodyad run` without --fast): no exo on the Ipopt solver. Throws as validate().
   void validate_for_real_time() const;
@@ -208,8 +188,8 @@ struct DyadConfig {
   double period() const { return static_cast<double>(period_ns()) * 1e-9; }
 };
 
-// What hw/sim-dyad.lua says: the defaults, simulated, every interface "simulated", the paper's
-// users A and B.
-DyadConfig simulated_dyad_defaults(const std::filesystem::path& urdf = "hw/x2.urdf");
+// Throws std::invalid_argument("dyad: " + where + ": " + why), the form of every message of
+// validate() (for the backends' own checks of a configuration).
+[[noreturn]] void refuse_config(const std::string& where, const std::string& why);
 
 }  // namespace exodyad::engine

@@ -38,20 +38,23 @@ void sleep_ms(long ms) {
 
 }  // namespace
 
-std::unique_ptr<Engine> Engine::create(const DyadConfig& config, EngineOptions options) {
+std::unique_ptr<Engine> Engine::create(const DyadConfig& config,
+                                       std::unique_ptr<BusBackend> backend, EngineOptions options) {
   config.validate();
-  if (!config.simulated && options.clock == ClockKind::kStepped && !options.custom_clock)
+  if (backend == nullptr) throw std::invalid_argument("engine: backend: none given");
+  if (!backend->lockstep() && options.clock == ClockKind::kStepped && !options.custom_clock)
     throw std::invalid_argument(
         "dyad: clock: the stepped clock needs the simulated dyad (real drives run in real time)");
   if (options.custom_clock && options.custom_clock->period() != Nanos(config.period_ns()))
     throw std::invalid_argument("engine: custom_clock: its period differs from 1 / rate_hz");
-  return std::unique_ptr<Engine>(new Engine(config, std::move(options)));
+  return std::unique_ptr<Engine>(new Engine(config, std::move(backend), std::move(options)));
 }
 
-Engine::Engine(const DyadConfig& config, EngineOptions options)
+Engine::Engine(const DyadConfig& config, std::unique_ptr<BusBackend> backend, EngineOptions options)
     : config_(config),
       options_(std::move(options)),
       supervisor_(config.supervisor),
+      backend_(std::move(backend)),
       rms_(static_cast<std::size_t>(std::max(1L, std::lround(config.rate_hz)))) {
   tune_allocator();
   const Nanos period(config_.period_ns());
@@ -190,17 +193,7 @@ StartupResult Engine::do_start_up() {
   last_tick_ = t0_;
   if (StartupResult r = check_bus_load(); !r) return r;
 
-  if (config_.simulated) {
-    try {
-      backend_ = make_simulated_backend(config_, *clock_);
-    } catch (const std::exception& e) {
-      return failure(std::string("simulated dyad: ") + e.what());
-    }
-  } else {
-    std::string error;
-    backend_ = make_socketcan_backend(config_, error);
-    if (!backend_) return failure(error);
-  }
+  if (std::string error = backend_->open(*clock_); !error.empty()) return failure(error);
   print("buses: " + backend_->describe());
   if (options_.probe != nullptr) options_.probe->after_buses_up(*this);
 

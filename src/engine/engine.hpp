@@ -1,30 +1,40 @@
 #pragma once
-// The engine: one real-time loop for both exoskeletons (DESIGN.md "The real-time loop").
+// The engine: one real-time loop for both exoskeletons (docs/architecture.md, The tick).
 //
-// Each tick, for both exos, in exactly this order:
-//   1. SYNC on every bus;
-//   2. collect the synchronous PDOs (until all arrived or the deadline; lockstep: drain);
-//   3. estimate per exo (a PDO that did not arrive is never used silently: the estimator is
-//      given a NaN for it, so it holds its last state and says so, and the tick is counted);
-//   4. couple: desired interaction torques of both exos from both states (same tick, same time
-//      base), with the swing-ankle kinematics the task space needs;
-//   5. WECC per exo;
-//   6. supervise (supervisor.hpp: its input checks run as soon as the inputs exist, so a fault in
-//      this tick's data decouples both exos in this very tick);
-//   7. write the target torques (RPDO);
-//   8. push one log row per exo (and the tick's events) into the session writer's rings;
-//   9. publish a snapshot (seqlock: never blocks the tick).
+// tick() (engine_tick.cpp) calls its stages in exactly this order, one call each:
+//   begin_tick     the clock gives the tick's time and dt; the supervisor starts its tick;
+//   between_ticks  the queued commands, the asynchronous requests (abort, safe stop, back to
+//                  transparency), the end of a trial whose planned duration has passed;
+//   sync           SYNC on every bus;
+//   collect        the synchronous PDOs of both exos (until all arrived or the clock's deadline;
+//                  lockstep: drain), the devices' events, the input checks;
+//   estimate       per exo (a PDO that did not arrive is never used silently: the estimator is
+//                  given a NaN for it, holds its last state and says so); the torque states;
+//   couple         desired interaction torques of both exos from both states (same tick, same
+//                  time base), with the swing-ankle kinematics the task space needs;
+//   control        WECC per exo that renders;
+//   supervise      the output checks and the reaction (supervisor.hpp: the input checks ran as
+//                  soon as their inputs existed, so a fault in this tick's data decouples both
+//                  exos in this very tick);
+//   write          the target torques (RPDO);
+//   log            one row per exo (and the tick's events) into the session writer's rings;
+//   publish        a snapshot (seqlock: never blocks the tick).
 // Commands from the script thread enter through a bounded SPSC queue and are applied between
 // ticks. After start-up nothing on the tick path allocates (tests/engine counts it).
 //
+// The buses come from a BusBackend the caller chooses and hands over (src/backends: the
+// simulated dyad or SocketCAN); the engine never knows which one it drives.
+//
 // Two ways to drive it, one tick code:
 //   stepped (EngineOptions::clock = kStepped, the simulator's --fast): run_until(t) runs ticks
-//     back to back in the caller's thread until engine time >= t; deterministic;
+//     back to back in the caller's thread until engine time >= t; deterministic; only a
+//     lockstep backend (BusBackend::lockstep()) can be stepped;
 //   real time (kRealTime): start_up() / start() launch the loop thread (SCHED_FIFO and mlockall
 //     where permitted, reported), which paces the ticks with the RealClock; stop() ends it.
 //
-// Typical use (what the script layer's ProtocolHost binding does):
-//   auto engine = Engine::create(config, {.clock = ClockKind::kStepped, .writer = w.get()});
+// Typical use (what the script layer's EngineHost does):
+//   auto engine = Engine::create(config, backends::make_simulated_backend(config, simulator),
+//                                {.clock = ClockKind::kStepped, .writer = w.get()});
 //   if (auto r = engine->start_up(); !r) fail(r.message);   // drives at Switched On
 //   engine->enable_torque();                                 // explicit
 //   writer->begin_trial(info);                               // log registration first
@@ -72,7 +82,8 @@ enum class ClockKind : std::uint8_t { kStepped, kRealTime };
 
 class Engine;
 
-// Test and diagnostics hooks, called on the loop thread.
+// Fault-injection hooks (the tests'), called on the loop thread. They carry no production data:
+// what the simulated users see goes to the simulator through its own mailbox (src/sim).
 class TickProbe {
  public:
   virtual ~TickProbe() = default;
@@ -115,10 +126,13 @@ struct CommandResult {
 
 class Engine {
  public:
-  // Validates the configuration (std::invalid_argument naming the field), loads the models
-  // (model::ModelError), builds estimators, WECC and the coupling, tunes the allocator. No bus
-  // is touched before start_up().
-  static std::unique_ptr<Engine> create(const DyadConfig& config, EngineOptions options = {});
+  // Validates the configuration (std::invalid_argument naming the field; the stepped clock needs
+  // a lockstep backend), loads the models (model::ModelError), builds estimators, WECC and the
+  // coupling, tunes the allocator. The engine owns `backend` and opens it in start_up(); no bus
+  // is touched before.
+  static std::unique_ptr<Engine> create(const DyadConfig& config,
+                                        std::unique_ptr<BusBackend> backend,
+                                        EngineOptions options = {});
   ~Engine();  // stop()
   Engine(const Engine&) = delete;
   Engine& operator=(const Engine&) = delete;
@@ -209,16 +223,13 @@ class Engine {
   Snapshot snapshot() const { return snapshot_.load(); }
   std::uint64_t heel_strikes_of_a() const { return snapshot().exo[0].heel_strikes[0]; }
 
-  // ---- diagnostics and tests ----
-  sim::SimDyad* simulated_dyad() { return backend_ ? backend_->simulated_dyad() : nullptr; }
+  // ---- diagnostics ----
   const ClockStats& clock_stats() const { return clock_->stats(); }  // loop thread's view
-  const devices::X2Device& device(int exo) const { return *devices_[exo]; }
-  // The engine's own end of an exo's main channel (fault injection: a bus-off the master sees).
-  can::Bus& main_bus(int exo) { return backend_->main(exo); }
   const model::ExoModel& model(int exo) const { return *models_[exo]; }
 
  private:
-  Engine(const DyadConfig& config, EngineOptions options);
+  friend class EngineTester;  // tests/engine/engine_tester.hpp: the devices, the buses
+  Engine(const DyadConfig& config, std::unique_ptr<BusBackend> backend, EngineOptions options);
   CommandResult push(const Command& c);
   StartupResult do_start_up();
   StartupResult check_bus_load();
@@ -232,15 +243,15 @@ class Engine {
   void tick();
   void begin_tick();     // the clock: the tick's time and dt; the supervisor's new tick
   void between_ticks();  // the commands, the asynchronous requests, the trial's planned end
-  void sync();           // 1
-  void collect();        // 2
-  void estimate();       // 3
-  void couple();         // 4
-  void control();        // 5
-  void supervise();      // 6
-  void write();          // 7
-  void log();            // 8
-  void publish();        // 9
+  void sync();
+  void collect();
+  void estimate();
+  void couple();
+  void control();
+  void supervise();
+  void write();
+  void log();
+  void publish();
   // Parts of the stages.
   void apply_commands();
   void carry_out(const CommandEffects& effects);

@@ -7,6 +7,7 @@ exodyad_add_layer(script
           table_lines.cpp hardware.cpp hardware_schema.cpp user_profiles.cpp engine_host.cpp
           engine_host_display.cpp
           repl.cpp repl_lua.cpp repl_commands.cpp repl_params.cpp repl_line_reader.cpp
-  DEPS exodyad::coupling exodyad::engine exodyad::display PkgConfig::LUA PkgConfig::LIBEDIT)
-# Simulated users (hw/users/*.lua) are always available: the engine brings the sim layer.
+  DEPS exodyad::coupling exodyad::engine exodyad::backends exodyad::display PkgConfig::LUA
+       PkgConfig::LIBEDIT)
+# Simulated users (hw/users/*.lua) are always available: the backends bring the sim layer.
 target_compile_definitions(exodyad_script PUBLIC EXODYAD_SCRIPT_SIM_USERS=1)

@@ -98,9 +98,9 @@ log::SessionConfig session_config(const HardwareDescription& hw, log::SessionCon
   for (int u = 0; u < engine::kExos; ++u) {
     log::UserInfo& user = i.users[static_cast<std::size_t>(u)];
     user.id = std::string(1, u == 0 ? 'A' : 'B');
-    if (hw.dyad.simulated) {
+    if (hw.simulated) {
       const std::string& file = hw.user_files[static_cast<std::size_t>(u)];
-      user.profile = "simulated user '" + hw.dyad.simulator.users[u].name + "' (" +
+      user.profile = "simulated user '" + hw.simulator.users[u].name + "' (" +
                      (file.empty() ? std::string("built-in") : file) + ")";
     } else {
       user.profile = "exo " + hw.dyad.exo[u].hw.name + " on " + hw.dyad.exo[u].hw.can_interface;
@@ -111,9 +111,10 @@ log::SessionConfig session_config(const HardwareDescription& hw, log::SessionCon
 
 // One lock per interface of a real dyad, before anything else exists: a second master is refused
 // before it creates a session folder or opens a socket.
-std::vector<std::unique_ptr<log::LockFile>> lock_buses(const engine::DyadConfig& dyad) {
+std::vector<std::unique_ptr<log::LockFile>> lock_buses(const HardwareDescription& hw) {
   std::vector<std::unique_ptr<log::LockFile>> locks;
-  if (dyad.simulated) return locks;
+  if (hw.simulated) return locks;
+  const engine::DyadConfig& dyad = hw.dyad;
   std::vector<std::string> names;
   for (const engine::ExoConfig& exo : dyad.exo) {
     names.push_back(exo.hw.can_interface);
@@ -166,22 +167,25 @@ std::string fault_names(std::uint32_t bits) {
 
 EngineHost::EngineHost(const HardwareDescription& hw, EngineHostOptions options)
     : hw_(hw), options_(std::move(options)) {
-  if (options_.clock == engine::ClockKind::kStepped && !hw_.dyad.simulated)
+  if (options_.clock == engine::ClockKind::kStepped && !hw_.simulated)
     throw std::invalid_argument(
         "the stepped clock (--fast) needs the simulated dyad: real exos run in real time");
-  feedback_ = std::make_unique<Feedback>(
-      hw_.feedback_reference, options_.serve_display || hw_.dyad.simulated, options_.probe);
-  hw_.dyad.validate();  // before the folder exists: a bad configuration leaves nothing behind
+  feedback_ =
+      std::make_unique<Feedback>(hw_.feedback_reference, options_.serve_display || hw_.simulated);
+  // Before the folder exists: a bad configuration leaves nothing behind.
+  validate_dyad(hw_);
   if (options_.clock == engine::ClockKind::kRealTime) validate_for_real_time(hw_);
-  bus_locks_ = lock_buses(hw_.dyad);
+  backends::SimulatedBackend* simulated = nullptr;
+  std::unique_ptr<engine::BusBackend> backend = make_backend(hw_, &simulated);
+  bus_locks_ = lock_buses(hw_);
   writer_ = log::SessionWriter::create(session_config(hw_, options_.session));
   engine::EngineOptions eo;
   eo.clock = options_.clock;
   eo.writer = writer_.get();
   eo.out = &out();
-  eo.probe = feedback_.get();
-  engine_ = engine::Engine::create(hw_.dyad, std::move(eo));
-  feedback_->attach(*engine_);
+  eo.probe = options_.probe;
+  engine_ = engine::Engine::create(hw_.dyad, std::move(backend), std::move(eo));
+  feedback_->attach(*engine_, simulated);
 }
 
 EngineHost::~EngineHost() {

@@ -81,7 +81,7 @@ struct EngineHostOptions {
   bool serve_display = false;
   display::DisplayOptions display;
   double ramp_timeout = 30;            // s of engine time a trial's ramp-out may take at most
-  engine::TickProbe* probe = nullptr;  // called after the host's own (tests' fault injection)
+  engine::TickProbe* probe = nullptr;  // the engine's fault-injection hooks (tests)
 };
 
 class EngineHost final : public ProtocolHost {
@@ -195,7 +195,7 @@ class EngineHost final : public ProtocolHost {
   EngineHostOptions options_;
   std::vector<std::unique_ptr<log::LockFile>> bus_locks_;  // released after the engine
   std::unique_ptr<log::SessionWriter> writer_;             // outlives the engine (declared first)
-  std::unique_ptr<Feedback> feedback_;  // display source and the walker's mailbox
+  std::unique_ptr<Feedback> feedback_;  // display source, the simulated user's displayed path
   std::unique_ptr<engine::Engine> engine_;
   std::unique_ptr<display::DisplayServer> display_;
   bool started_ = false, finished_ = false, log_ok_ = true;

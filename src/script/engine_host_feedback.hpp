@@ -1,30 +1,33 @@
 #pragma once
 // Internal to the script layer: EngineHost's visual feedback (engine_host_display.cpp). One
-// object is both the display server's FeedbackSource (display thread: the engine's snapshot, the
-// ankle from model::ankle_from_hip in ModelData of its own) and the engine's TickProbe (loop
-// thread: hands the displayed path to the simulated user who sees it, between two ticks).
+// object is the display server's FeedbackSource (display thread: the engine's snapshot, the
+// ankle from model::ankle_from_hip in ModelData of its own) and, on the simulated dyad, the
+// producer of the displayed path for the simulated user who sees it (script thread: into that
+// user's mailbox, sim::SimulatedExo::show_visual_reference, which the plant empties between two
+// control periods).
 #include <array>
-#include <atomic>
 #include <filesystem>
 #include <memory>
 #include <mutex>
 #include <optional>
 
+#include "backends/simulated_backend.hpp"
 #include "display/feedback.hpp"
 #include "display/reference_trajectory.hpp"
 #include "engine/engine.hpp"
 #include "script/engine_host.hpp"
-#include "sim/walker.hpp"
 
 namespace exodyad::script {
 
-class EngineHost::Feedback final : public display::FeedbackSource, public engine::TickProbe {
+class EngineHost::Feedback final : public display::FeedbackSource {
  public:
   // needed: a trial has feedback (the reference file is loaded now: a bad one fails the run
-  // before anything moves). inner: the caller's probe, called after this one.
-  Feedback(const std::filesystem::path& reference_file, bool needed, engine::TickProbe* inner);
+  // before anything moves).
+  Feedback(const std::filesystem::path& reference_file, bool needed);
   ~Feedback() override;
-  void attach(engine::Engine& engine);  // once the engine exists
+  // Once the engine exists; simulated: its backend when it drives the simulated dyad, else
+  // nullptr (nobody simulated sees the page).
+  void attach(engine::Engine& engine, backends::SimulatedBackend* simulated);
 
   // Script thread.
   void begin(const TrialSpec& trial);
@@ -33,17 +36,12 @@ class EngineHost::Feedback final : public display::FeedbackSource, public engine
   // Display thread.
   bool latest(display::FeedbackFrame& out) override;
 
-  // Loop thread.
-  void after_buses_up(engine::Engine& engine) override;
-  void after_read(int exo, devices::X2Reading& reading) override;
-
  private:
-  enum class Pending : int { kNone, kSet, kClear };
-  void deliver(Pending kind, int user, const sim::VisualReference& v);
-  void apply(Pending kind, int user, const sim::VisualReference& v);
+  // The simulated user's plant, nullptr when there is none (real exos, before start-up).
+  sim::SimulatedExo* simulated_user(int user);
 
-  engine::TickProbe* inner_ = nullptr;
   engine::Engine* engine_ = nullptr;
+  backends::SimulatedBackend* simulated_ = nullptr;
   std::optional<display::ReferenceTrajectory> recorded_;
   std::array<std::unique_ptr<model::ModelData>, engine::kExos> data_;
 
@@ -52,11 +50,6 @@ class EngineHost::Feedback final : public display::FeedbackSource, public engine
   int user_ = 0;
   model::Leg leg_ = model::Leg::Left;
   double duration_ = 0;
-
-  // The simulated walker's mailbox (script thread -> loop thread).
-  std::atomic<Pending> pending_{Pending::kNone};
-  sim::VisualReference visual_;
-  int visual_user_ = -1;
 };
 
 }  // namespace exodyad::script

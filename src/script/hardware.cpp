@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "backends/socketcan_backend.hpp"
 #include "devices/bus_frames.hpp"
 #include "display/reference_trajectory.hpp"
 #include "model/model.hpp"
@@ -283,8 +284,8 @@ void check_models(const HardwareDescription& hw, const Locator& at) {
   for (int i = 0; i < engine::kExos; ++i) {
     const std::string exo = i == 0 ? "A" : "B";
     build("urdf", hw.dyad.urdf, hw.dyad.exo[i].model);
-    if (!hw.dyad.simulated) continue;
-    const sim::SimulatedExoConfig& plant = hw.dyad.simulator.plant[i];
+    if (!hw.simulated) continue;
+    const sim::SimulatedExoConfig& plant = hw.simulator.plant[i];
     const bool own_urdf = !plant.urdf.empty();
     build("simulator." + exo + (own_urdf ? ".urdf" : ""), own_urdf ? plant.urdf : hw.dyad.urdf,
           plant.exo);
@@ -400,12 +401,30 @@ HardwareDescription describe_dyad(const engine::DyadConfig& dyad, std::string na
   return h;
 }
 
+void validate_dyad(const HardwareDescription& hw) {
+  hw.dyad.validate();
+  if (hw.simulated) {
+    backends::validate_simulated(hw.dyad, hw.simulator);
+  } else {
+    backends::validate_real_exos(hw.dyad);
+  }
+}
+
+std::unique_ptr<engine::BusBackend> make_backend(const HardwareDescription& hw,
+                                                 backends::SimulatedBackend** simulated) {
+  if (simulated != nullptr) *simulated = nullptr;
+  if (!hw.simulated) return backends::make_socketcan_backend(hw.dyad);
+  auto b = backends::make_simulated_backend(hw.dyad, hw.simulator);
+  if (simulated != nullptr) *simulated = b.get();
+  return b;
+}
+
 HardwareDescription simulated_variant(const HardwareDescription& hw) {
   HardwareDescription s = hw;
-  s.dyad.simulated = true;
+  s.simulated = true;
   for (engine::ExoConfig& e : s.dyad.exo) {
-    e.hw.can_interface = std::string(engine::kSimulatedInterface);
-    e.hw.imu_interface = std::string(engine::kSimulatedInterface);
+    e.hw.can_interface = std::string(backends::kSimulatedInterface);
+    e.hw.imu_interface = std::string(backends::kSimulatedInterface);
   }
   return s;
 }
@@ -473,10 +492,11 @@ HardwareDescription load_hardware(const fs::path& file, const SandboxOptions& op
   lua_State* L = ctx.L;
 
   const bool simulated = peek_simulated(L, table.index());
-  engine::DyadConfig base = simulated ? engine::simulated_dyad_defaults() : engine::DyadConfig{};
+  engine::DyadConfig base = simulated ? backends::simulated_dyad_defaults() : engine::DyadConfig{};
   if (!simulated)
     for (engine::ExoConfig& e : base.exo) e.hw.can_interface.clear(), e.hw.imu_interface.clear();
   HardwareDescription hw = describe_dyad(base, file.stem().string());
+  hw.simulated = simulated;
   hw.file = shown;
   hw.text = text;
   hw.dyad.urdf.clear();
@@ -507,12 +527,12 @@ HardwareDescription load_hardware(const fs::path& file, const SandboxOptions& op
   for (int i = 0; i < engine::kExos; ++i) {
     const char* exo = i == 0 ? "A" : "B";
     const std::string key = std::string("simulator.") + exo;
-    sim::SimulatedExoConfig& plant = hw.dyad.simulator.plant[i];
+    sim::SimulatedExoConfig& plant = hw.simulator.plant[i];
     if (!plant.urdf.empty())
       plant.urdf = resolve_given(dir, plant.urdf.string(), at, key + ".urdf", "URDF");
     if (const auto user = raw_string(L, table.index(), {"simulator", exo, "user"})) {
       const fs::path p = resolve_confined(dir, *user, at, key + ".user", "user profile");
-      hw.dyad.simulator.users[i] = load_user_profile(p, options);
+      hw.simulator.users[i] = load_user_profile(p, options);
       hw.user_files[i] = Sandbox::display_name(p);
     }
   }
@@ -524,7 +544,7 @@ HardwareDescription load_hardware(const fs::path& file, const SandboxOptions& op
   for (int i = 0; i < engine::kExos; ++i) {
     const std::string exo = i == 0 ? "A" : "B";
     const engine::ExoConfig& e = hw.dyad.exo[i];
-    if (!hw.dyad.simulated) {
+    if (!hw.simulated) {
       if (e.hw.can_interface.empty())
         at.fail(exo + ".can_interface",
                 "missing: a dyad of real exos needs each exo's CAN interface (or simulated = true "
@@ -542,7 +562,7 @@ HardwareDescription load_hardware(const fs::path& file, const SandboxOptions& op
     check_torque_units(L, table.index(), e, hw.limits, exo, at);
   }
   try {
-    hw.dyad.validate();
+    validate_dyad(hw);
   } catch (const std::invalid_argument& e) {
     rethrow_validation(e.what(), hw.dyad, at);
   }

@@ -11,14 +11,18 @@
 // drive mapping, strain-gauge and foot calibration, handle, IMU, heartbeats, model overrides,
 // estimator and WECC; and for the built-in simulated dyad (`simulated = true`) the simulated
 // users (hw/users/*.lua) and plants. Keys absent from the file keep the engine's defaults
-// (engine::DyadConfig, or engine::simulated_dyad_defaults() when simulated), so hw/sim-dyad.lua
-// loads to exactly simulated_dyad_defaults(). hardware_fields() lists every key for man/
-// exodyad-hw.5 (the per-exo and per-plant keys once, under A and simulator.A).
+// (engine::DyadConfig, or backends::simulated_dyad_defaults() and backends::SimulatorSettings
+// when simulated), so hw/sim-dyad.lua loads to exactly those. hardware_fields() lists every key for
+// man/ exodyad-hw.5 (the per-exo and per-plant keys once, under A and simulator.A).
 #include <array>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "backends/simulated_backend.hpp"
+#include "backends/simulator_settings.hpp"
+#include "engine/bus_backend.hpp"
 #include "engine/dyad_config.hpp"
 #include "script/limits.hpp"
 #include "script/sandbox.hpp"
@@ -33,18 +37,32 @@ struct HardwareDescription {
   std::string text;         // the file's text (session.json), "" when made in C++
   SafetyLimits limits;      // what protocols may tighten (also in dyad: WECC's and the coupling's)
   engine::DyadConfig dyad;  // everything the engine is configured with, SI
+  // Whether the buses are the built-in simulated dyad's (the key `simulated`), and its settings:
+  // for the simulated backend (backends::SimulatedBackend), never for the engine.
+  bool simulated = false;
+  backends::SimulatorSettings simulator;
   // The recorded ankle path the visual feedback scales (display::ReferenceTrajectory file).
   std::filesystem::path feedback_reference;
   // The simulated users' files as given (display paths), "" for a built-in profile.
   std::array<std::string, engine::kExos> user_files;
 };
 
+// The backend the description names, built from it (the simulated dyad or SocketCAN); throws as
+// its factory (std::invalid_argument). simulated: where the simulated backend is returned too
+// (nullptr for real exos), for the visual reference and the tests' fault injection.
+std::unique_ptr<engine::BusBackend> make_backend(const HardwareDescription& hw,
+                                                 backends::SimulatedBackend** simulated = nullptr);
+
+// What the engine (DyadConfig::validate()) and the description's backend (the simulated dyad's
+// or real exos' checks) refuse; throws std::invalid_argument "dyad: ...".
+void validate_dyad(const HardwareDescription& hw);
+
 // Every key: documented paths, types, units, ranges and the engine's defaults.
 std::vector<FieldDoc> hardware_fields();
 
 // Throws ScriptError("hw/x.lua:12", "A.drives.left_knee.sign: ...") for anything wrong with the
 // description, its users' files, a missing URDF or reference file, duplicate node ids and
-// whatever engine::DyadConfig::validate() refuses.
+// whatever validate_dyad() refuses (the engine's checks and the backend's).
 HardwareDescription load_hardware(const std::filesystem::path& file,
                                   const SandboxOptions& options = {});
 

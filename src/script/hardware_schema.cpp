@@ -696,10 +696,9 @@ Registry build() {
   r.schema.custom("simulated", "boolean", "true unless an exo names a CAN interface",
                   "both exos are the built-in simulated dyad (interfaces \"simulated\")",
                   [](HW& h, const ReadContext& c, int idx, const std::string& path) {
-                    h.dyad.simulated = detail::read_boolean(c, idx, path);
+                    h.simulated = detail::read_boolean(c, idx, path);
                   });
-  r.probe("simulated",
-          [](const HW& h) { return std::string(h.dyad.simulated ? "true" : "false"); });
+  r.probe("simulated", [](const HW& h) { return std::string(h.simulated ? "true" : "false"); });
   r.number(
       "rate_hz", {.unit = "Hz", .min = 10, .max = 1000, .min_exclusive = true},
       "control rate of the loop (the paper: 333 Hz)",
@@ -827,11 +826,11 @@ Registry build() {
                : "user B's exoskeleton: the same keys as A",
         [i](HW & h) -> auto& { return h.dyad.exo[i]; }, x2, i == 0);
   }
-  r.table<engine::SimulatorSettings>(
+  r.table<backends::SimulatorSettings>(
       "simulator", "the built-in simulated dyad (simulated = true)",
-      [](HW & h) -> auto& { return h.dyad.simulator; },
-      [](Reg<engine::SimulatorSettings>& s) {
-        using S = engine::SimulatorSettings;
+      [](HW & h) -> auto& { return h.simulator; },
+      [](Reg<backends::SimulatorSettings>& s) {
+        using S = backends::SimulatorSettings;
         s.number(
             "seed", integer("", 0, 9007199254740992.0),
             "all of the simulator's randomness: same seed, same session",

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <vector>
 
+#include "backends/simulated_backend.hpp"
 #include "engine/engine.hpp"
 
 namespace {
@@ -25,11 +26,11 @@ double percentile(std::vector<double>& v, double p) {
 }
 
 void BM_EngineTickLockstep(benchmark::State& state) {
-  engine::DyadConfig c = engine::simulated_dyad_defaults(EXODYAD_SOURCE_DIR "/hw/x2.urdf");
+  engine::DyadConfig c = backends::simulated_dyad_defaults(EXODYAD_SOURCE_DIR "/hw/x2.urdf");
   std::ostringstream out;
   engine::EngineOptions o;
   o.out = &out;
-  auto e = engine::Engine::create(c, std::move(o));
+  auto e = engine::Engine::create(c, backends::make_simulated_backend(c), std::move(o));
   if (!e->start_up().ok || !e->enable_torque()) {
     state.SkipWithError("start-up failed");
     return;

@@ -11,6 +11,7 @@
 #include <functional>
 #include <limits>
 
+#include "backends/simulator_settings.hpp"
 #include "engine/dyad_config.hpp"
 #include "engine/supervisor.hpp"
 
@@ -479,7 +480,7 @@ TEST(SupervisorOverruns, MoreThanTheAllowedNumberWithinTheWindow) {
 
 TEST(SupervisorConfigFields, BadValuesAreNamed) {
   const auto error_of = [](const std::function<void(SupervisorConfig&)>& edit) {
-    DyadConfig d = simulated_dyad_defaults(EXODYAD_SOURCE_DIR "/hw/x2.urdf");
+    DyadConfig d = backends::simulated_dyad_defaults(EXODYAD_SOURCE_DIR "/hw/x2.urdf");
     edit(d.supervisor);
     try {
       d.validate();

@@ -139,7 +139,7 @@ TEST(EngineCoupling, HardJointCouplingReducesTheDifferenceAndIsLogged) {
 }
 
 TEST(EngineCoupling, BFollowsAActsOnTheFollowerOnly) {
-  Rig rig(sim_config(3));
+  Rig rig(sim_config(), nullptr, nullptr, simulator(3));
   rig.start();
   Engine& e = *rig.engine;
   ASSERT_TRUE(e.set_coupling(joint_coupling(100, 10, coupling::Direction::BFollowsA)));

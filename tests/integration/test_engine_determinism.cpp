@@ -14,7 +14,7 @@ struct Files {
 
 Files run_session(std::uint64_t seed) {
   LoggedSession session;
-  Rig rig(sim_config(seed), session.writer.get());
+  Rig rig(sim_config(), session.writer.get(), nullptr, simulator(seed));
   rig.start();
   Engine& e = *rig.engine;
   session.begin_trial(1, "transparent");

@@ -85,8 +85,8 @@ TEST(EngineFaults, MissingPdosAreCountedAndABurstDecouplesBothInTheSameTick) {
   // A's drives are back at Switched On within a few ticks; B's stay enabled.
   e.run_ticks(3);
   for (int j = 0; j < 4; ++j) {
-    EXPECT_EQ(e.device(0).drive(j).state(), canopen::Cia402State::SwitchedOn);
-    EXPECT_EQ(e.device(1).drive(j).state(), canopen::Cia402State::OperationEnabled);
+    EXPECT_EQ(EngineTester::device(e, 0).drive(j).state(), canopen::Cia402State::SwitchedOn);
+    EXPECT_EQ(EngineTester::device(e, 1).drive(j).state(), canopen::Cia402State::OperationEnabled);
   }
   EXPECT_EQ(rig.dyad().nodes(0).applied_torque(), model::Vec4::Zero());
   // Latched: a new coupling is refused until the operator recovers.
@@ -261,7 +261,7 @@ TEST(EngineFaults, AbortRampsTheCouplingDownThenStopsBoth) {
   e.run_ticks(5);
   for (int i = 0; i < kExos; ++i) {
     EXPECT_EQ(rig.dyad().nodes(i).applied_torque(), model::Vec4::Zero());
-    EXPECT_EQ(e.device(i).drive(0).state(), canopen::Cia402State::SwitchedOn);
+    EXPECT_EQ(EngineTester::device(e, i).drive(0).state(), canopen::Cia402State::SwitchedOn);
   }
   EXPECT_EQ(e.snapshot().level, Reaction::kNone);  // an abort is no fault
 }

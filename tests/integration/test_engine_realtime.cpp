@@ -25,7 +25,7 @@ TEST(EngineRealTime, StartsTicksAndStopsSafely) {
   EngineOptions o;
   o.clock = ClockKind::kRealTime;
   o.out = &out;
-  auto engine = Engine::create(c, std::move(o));
+  auto engine = Engine::create(c, backends::make_simulated_backend(c), std::move(o));
   Engine& e = *engine;
   EXPECT_FALSE(e.stepped());
   const StartupResult r = e.start_up();
@@ -53,7 +53,7 @@ TEST(EngineRealTime, StartsTicksAndStopsSafely) {
   EXPECT_EQ(end.exo[1].torque, TorqueState::kStopped);
   for (int i = 0; i < kExos; ++i)
     for (int j = 0; j < 4; ++j)
-      EXPECT_EQ(e.device(i).drive(j).state(), canopen::Cia402State::SwitchedOn);
+      EXPECT_EQ(EngineTester::device(e, i).drive(j).state(), canopen::Cia402State::SwitchedOn);
   e.stop();  // idempotent
 }
 
@@ -84,7 +84,7 @@ TEST(EngineRealTime, WhatWasQueuedBeforeStopIsApplied) {
   o.clock = ClockKind::kRealTime;
   o.out = &out;
   o.probe = &hold;
-  auto engine = Engine::create(c, std::move(o));
+  auto engine = Engine::create(c, backends::make_simulated_backend(c), std::move(o));
   Engine& e = *engine;
   hold.engine = engine.get();
   ASSERT_TRUE(e.start_up().ok) << out.str();

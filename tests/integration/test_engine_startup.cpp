@@ -32,7 +32,8 @@ TEST(EngineStartup, HoldsAtSwitchedOnWithZeroTorqueUntilEnabled) {
   EXPECT_THAT(out, HasSubstr("holding in transparency"));
   for (int i = 0; i < kExos; ++i)
     for (int j = 0; j < 4; ++j)
-      EXPECT_EQ(e.device(i).drive(j).state(), canopen::Cia402State::SwitchedOn) << i << j;
+      EXPECT_EQ(EngineTester::device(e, i).drive(j).state(), canopen::Cia402State::SwitchedOn)
+          << i << j;
 
   // A coupling target while torque is off changes nothing: the drives stay at Switched On and
   // the plants receive zero torque, tick after tick.
@@ -56,7 +57,8 @@ TEST(EngineStartup, HoldsAtSwitchedOnWithZeroTorqueUntilEnabled) {
   e.run_ticks(10);
   for (int i = 0; i < kExos; ++i) {
     for (int j = 0; j < 4; ++j)
-      EXPECT_EQ(e.device(i).drive(j).state(), canopen::Cia402State::OperationEnabled);
+      EXPECT_EQ(EngineTester::device(e, i).drive(j).state(),
+                canopen::Cia402State::OperationEnabled);
     EXPECT_EQ(e.snapshot().exo[i].torque, TorqueState::kEnabled);
     EXPECT_GT(rig.dyad().nodes(i).applied_torque().cwiseAbs().maxCoeff(), 0.1);
   }
@@ -86,20 +88,22 @@ TEST(EngineStartup, PrintsTheBusLoadAndRefusesALayoutAboveTheCeiling) {
                                    printed + " at 333"));
   EXPECT_THAT(r.message, HasSubstr("above the ceiling"));
   // Refused before any bus came up: nothing was configured.
-  EXPECT_EQ(rig.engine->simulated_dyad(), nullptr);
+  EXPECT_EQ(rig.backend->dyad(), nullptr);
   EXPECT_FALSE(rig.engine->started_up());
   EXPECT_THROW(rig.engine->run_ticks(1), std::logic_error);
 }
 
 TEST(EngineStartup, ANodeThatDoesNotAnswerIsNamed) {
   struct Silence final : TickProbe {
-    void after_buses_up(Engine& e) override {
-      e.simulated_dyad()->nodes(1).silence_node(19, true);  // B's right hip strain gauge
+    void after_buses_up(Engine& /*engine*/) override {
+      backend->dyad()->nodes(1).silence_node(19, true);  // B's right hip strain gauge
     }
+    backends::SimulatedBackend* backend = nullptr;
   } probe;
   DyadConfig c = sim_config();
   c.exo[1].hw.startup.boot_timeout_ms = 50;
   Rig rig(c, nullptr, &probe);
+  probe.backend = rig.backend;
   const StartupResult r = rig.engine->start_up();
   EXPECT_FALSE(r.ok);
   EXPECT_THAT(r.message, HasSubstr("X2 'B'"));

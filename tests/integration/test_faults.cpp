@@ -106,7 +106,7 @@ TEST(Faults, BusOffStopsThatExoAndItsDrivesStopByThemselves) {
   FaultSession f;
   f.start_coupled_trial();
   f.poll_nodes(true);
-  auto& endpoint = dynamic_cast<can::VirtualBus::Endpoint&>(f.engine().main_bus(1));
+  auto& endpoint = dynamic_cast<can::VirtualBus::Endpoint&>(EngineTester::main_bus(f.engine(), 1));
   endpoint.inject_state(can::BusState::BusOff);
   const int injected = static_cast<int>(f.trace.size());
   const int k = f.run_until_fault(0.1);
@@ -536,7 +536,7 @@ TEST(Faults, LoopOverrunsDropTheCouplingAndItFadesOut) {
   o.writer = session.writer.get();
   std::ostringstream out;
   o.out = &out;
-  auto engine = Engine::create(config, std::move(o));
+  auto engine = Engine::create(config, backends::make_simulated_backend(config), std::move(o));
   ASSERT_TRUE(engine->start_up().ok) << out.str();
   ASSERT_TRUE(engine->enable_torque());
   engine->run_ticks(20);

@@ -16,6 +16,7 @@
 #include <string>
 #include <thread>
 
+#include "backends/simulated_backend.hpp"
 #include "engine/engine.hpp"
 #include "log/session_writer.hpp"
 
@@ -49,7 +50,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   const bool stepped = std::strcmp(argv[2], "stepped") == 0;
-  engine::DyadConfig config = engine::simulated_dyad_defaults(argv[3]);
+  engine::DyadConfig config = backends::simulated_dyad_defaults(argv[3]);
   config.realtime.priority = 0;  // whatever the host grants: not the point here
   // A loaded 2-core machine overruns now and then: not the fault under test here.
   config.supervisor.max_overruns = 31;
@@ -67,7 +68,8 @@ int main(int argc, char** argv) {
   engine::EngineOptions o;
   o.clock = stepped ? engine::ClockKind::kStepped : engine::ClockKind::kRealTime;
   o.writer = writer.get();
-  auto engine = engine::Engine::create(config, std::move(o));
+  auto engine =
+      engine::Engine::create(config, backends::make_simulated_backend(config), std::move(o));
 
   struct sigaction sa {};
   sa.sa_handler = on_sigterm;

@@ -72,7 +72,7 @@ class FaultSession {
       for (int i = 0; i < kExos; ++i) {
         r.applied[i] = dyad().nodes(i).applied_torque();
         for (int j = 0; j < 4; ++j) r.drives[i][j] = dyad().nodes(i).drive(j).cia402()->state();
-        r.drive_qd[i] = engine().device(i).reading().qd;
+        r.drive_qd[i] = EngineTester::device(engine(), i).reading().qd;
       }
       trace.push_back(r);
     }

@@ -79,9 +79,11 @@ std::string load_error(const std::filesystem::path& file) {
 TEST(HardwareKeys, SimDyadLoadsToExactlyTheSimulatedDefaults) {
   test::enter_source_dir();
   const HardwareDescription hw = load_hardware("hw/sim-dyad.lua");
-  const engine::DyadConfig expected = engine::simulated_dyad_defaults(hw.dyad.urdf);
+  const engine::DyadConfig expected = backends::simulated_dyad_defaults(hw.dyad.urdf);
+  const backends::SimulatorSettings expected_simulator;
   EXPECT_EQ(std::filesystem::canonical(hw.dyad.urdf), std::filesystem::canonical("hw/x2.urdf"));
-  const HardwareDescription defaults = describe_dyad(expected);
+  HardwareDescription defaults = describe_dyad(expected);
+  defaults.simulated = true;
   std::set<std::string> differing = differences(hw, defaults);
   // The reference trajectory beside hw/sim-dyad.lua, the default's in the installed data when
   // there is an installation (data_hw_dir): the same file, in two places.
@@ -108,16 +110,14 @@ TEST(HardwareKeys, SimDyadLoadsToExactlyTheSimulatedDefaults) {
   }
   EXPECT_EQ(hw.dyad.coupling_limits.torque_limit_a, expected.coupling_limits.torque_limit_a);
   EXPECT_EQ(hw.dyad.coupling_limits.joint_k_max, expected.coupling_limits.joint_k_max);
-  EXPECT_TRUE(hw.dyad.simulated);
+  EXPECT_TRUE(hw.simulated);
   // The users come from the files and are the paper's users of the C++ defaults.
   EXPECT_EQ(hw.user_files[0], "hw/users/paper-a.lua");
   EXPECT_EQ(hw.user_files[1], "hw/users/paper-b.lua");
   for (const sim::UserProfileField& f : sim::user_profile_fields()) {
-    EXPECT_DOUBLE_EQ(hw.dyad.simulator.users[0].*(f.member),
-                     expected.simulator.users[0].*(f.member))
+    EXPECT_DOUBLE_EQ(hw.simulator.users[0].*(f.member), expected_simulator.users[0].*(f.member))
         << f.name;
-    EXPECT_DOUBLE_EQ(hw.dyad.simulator.users[1].*(f.member),
-                     expected.simulator.users[1].*(f.member))
+    EXPECT_DOUBLE_EQ(hw.simulator.users[1].*(f.member), expected_simulator.users[1].*(f.member))
         << f.name;
   }
   EXPECT_EQ(hw.feedback_reference.filename(), "normative-ankle.csv");
@@ -126,7 +126,7 @@ TEST(HardwareKeys, SimDyadLoadsToExactlyTheSimulatedDefaults) {
 TEST(HardwareKeys, LabDyadIsTwoRealX2sOnFourChannels) {
   test::enter_source_dir();
   const HardwareDescription hw = load_hardware("hw/lab-dyad.lua");
-  EXPECT_FALSE(hw.dyad.simulated);
+  EXPECT_FALSE(hw.simulated);
   EXPECT_NO_THROW(hw.dyad.validate());
   const auto& a = hw.dyad.exo[0].hw;
   const auto& b = hw.dyad.exo[1].hw;
@@ -153,7 +153,7 @@ TEST(HardwareKeys, LabDyadIsTwoRealX2sOnFourChannels) {
 TEST(HardwareKeys, VcanDyadSharesEachExosChannelWithItsImu) {
   test::enter_source_dir();
   const HardwareDescription hw = load_hardware("hw/vcan-dyad.lua");
-  EXPECT_FALSE(hw.dyad.simulated);
+  EXPECT_FALSE(hw.simulated);
   EXPECT_NO_THROW(hw.dyad.validate());
   EXPECT_EQ(hw.dyad.exo[0].hw.can_interface, "vcan0");
   EXPECT_EQ(hw.dyad.exo[1].hw.can_interface, "vcan1");
@@ -297,19 +297,19 @@ TEST(HardwareKeys, UnitsAreConvertedToSi) {
   EXPECT_DOUBLE_EQ(hw.dyad.exo[1].wecc.limits.velocity_max[1], 120 * kDeg);
   EXPECT_DOUBLE_EQ(hw.dyad.exo[1].wecc.limits.velocity_max[3], 120 * kDeg);
   EXPECT_DOUBLE_EQ(hw.dyad.exo[0].wecc.friction.velocity_threshold, 2 * kDeg);
-  EXPECT_DOUBLE_EQ(hw.dyad.simulator.plant[0].belt_speed, 0.5);  // 1.8 km/h
-  EXPECT_DOUBLE_EQ(hw.dyad.simulator.plant[0].stop_max[0], 90 * kDeg);
+  EXPECT_DOUBLE_EQ(hw.simulator.plant[0].belt_speed, 0.5);  // 1.8 km/h
+  EXPECT_DOUBLE_EQ(hw.simulator.plant[0].stop_max[0], 90 * kDeg);
 }
 
 TEST(HardwareKeys, SimulatedIsTheDefaultUntilAnExoNamesAnInterface) {
   test::enter_source_dir();
   TempDir dir;
-  EXPECT_TRUE(load_hardware(dir.write("s.lua", "return {}\n")).dyad.simulated);
+  EXPECT_TRUE(load_hardware(dir.write("s.lua", "return {}\n")).simulated);
   const HardwareDescription real = load_hardware(
       dir.write("r.lua",
                 "return { A = { can_interface = 'can0', imu_interface = 'can1' },\n"
                 "         B = { can_interface = 'can2', imu = { separate_channel = false } } }\n"));
-  EXPECT_FALSE(real.dyad.simulated);
+  EXPECT_FALSE(real.simulated);
   EXPECT_EQ(real.dyad.exo[1].hw.can_interface, "can2");
 }
 
@@ -317,7 +317,7 @@ TEST(HardwareKeys, SimulatedVariantKeepsEverythingButTheInterfaces) {
   test::enter_source_dir();
   const HardwareDescription lab = load_hardware("hw/lab-dyad.lua");
   const HardwareDescription sim = simulated_variant(lab);
-  EXPECT_TRUE(sim.dyad.simulated);
+  EXPECT_TRUE(sim.simulated);
   EXPECT_NO_THROW(sim.dyad.validate());
   EXPECT_EQ(differences(sim, lab),
             (std::set<std::string>{"simulated", "A.can_interface", "A.imu_interface",
@@ -488,7 +488,7 @@ TEST(HardwareKeys, AnOverrideNamesTheBoundAndItsReasonAndTheRealDyadLoads) {
                 "    ['A.handle.present'] = 'bench exo: the e-stop is on the PC',\n"
                 "  },\n"));
   const HardwareDescription hw = load_hardware(file);
-  EXPECT_FALSE(hw.dyad.simulated);
+  EXPECT_FALSE(hw.simulated);
   const std::vector<engine::SafetyOverride>& o = hw.dyad.safety_overrides;
   ASSERT_EQ(o.size(), 3u);  // sorted by key: Lua's table order is not the file's
   EXPECT_EQ(o[0].key, "A.handle.present");
@@ -522,7 +522,7 @@ TEST(HardwareKeys, TheSimulatedDyadMayWidenBoundsAndRunIpoptOnTheSteppedClock) {
                               "return {\n  supervisor = { torque_margin = 1e12 },\n"
                               "  A = {\n    wecc = { solver = 'ipopt' },\n  },\n}\n");
   const HardwareDescription hw = load_hardware(file);
-  EXPECT_TRUE(hw.dyad.simulated);
+  EXPECT_TRUE(hw.simulated);
   EXPECT_EQ(hw.dyad.exo[0].wecc.solver, control::SolverKind::kIpopt);
   try {
     validate_for_real_time(hw);

@@ -61,7 +61,7 @@ TEST(SessionDigest, AFixedSeedMakesTheRecordedBytes) {
   test::enter_source_dir();
   test::TempDir dir;
   HardwareDescription hw = load_hardware("hw/sim-dyad.lua");
-  hw.dyad.simulator.seed = 1;
+  hw.simulator.seed = 1;
   std::ostringstream out;
   EngineHostOptions o;
   o.clock = engine::ClockKind::kStepped;

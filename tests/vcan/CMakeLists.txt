@@ -58,7 +58,7 @@ add_dependencies(test_vcan_canopen vcan_canopen_master vcan_canopen_slave)
 # SIGKILL of the engine (issue 11): vcan_engine (the whole engine on SocketCAN, configured in C++
 # like hw/vcan-dyad.lua) against `exodyad sim` in another process.
 add_executable(vcan_engine vcan_engine.cpp)
-target_link_libraries(vcan_engine PRIVATE exodyad::engine exodyad_warnings)
+target_link_libraries(vcan_engine PRIVATE exodyad::backends exodyad_warnings)
 exodyad_add_test(test_vcan_faults
   SOURCES test_vcan_faults.cpp
   LIBS exodyad::devices exodyad_vcan_support

@@ -13,6 +13,7 @@
 #include <string>
 #include <thread>
 
+#include "backends/socketcan_backend.hpp"
 #include "engine/engine.hpp"
 
 namespace {
@@ -62,8 +63,10 @@ int main(int argc, char** argv) {
   // as a description would name them.
   for (const engine::DyadConfig::Exceeded& x : c.exceeded_real_exo_bounds())
     c.safety_overrides.push_back({x.key, "the emulated vcan guest stalls longer than an X2's bus"});
+  std::unique_ptr<engine::BusBackend> backend;
   try {
     c.validate();
+    backend = backends::make_socketcan_backend(c);
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "vcan_engine: %s\n", e.what());
     return 2;
@@ -71,7 +74,7 @@ int main(int argc, char** argv) {
   engine::EngineOptions o;
   o.clock = engine::ClockKind::kRealTime;
   o.out = &std::cout;
-  auto engine = engine::Engine::create(c, std::move(o));
+  auto engine = engine::Engine::create(c, std::move(backend), std::move(o));
   const auto r = engine->start_up();
   std::cout << std::flush;
   if (!r.ok) {
