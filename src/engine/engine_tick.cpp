@@ -1,6 +1,6 @@
-// The tick: its stages in the order engine.hpp states, each a function of its own below, in
-// that order. Everything here runs on the loop thread, allocates nothing, throws nothing and
-// formats text only into fixed buffers.
+// The tick: its stages in the order engine.hpp states (docs/architecture.md, The tick), each a
+// function of its own below, in that order. Everything here runs on the loop thread, allocates
+// nothing, throws nothing and formats text only into fixed buffers.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -78,13 +78,13 @@ void Engine::between_ticks() {
   if (trial_.planned_end_passed(s_.time, s_.dt)) end_trial_now(log::ParamSource::Protocol);
 }
 
-// 1. SYNC on every bus.
+// sync: SYNC on every bus.
 void Engine::sync() {
   for (auto& d : devices_) d->sync(s_.start);
   sync_us_ = us_since(tick_wall_);
 }
 
-// 2. The PDOs; the devices' events (from the last write and this read); the input checks.
+// collect: the PDOs; the devices' events (from the last write and this read); the input checks.
 void Engine::collect() {
   const can::Clock::time_point deadline = clock_->pdo_deadline(s_.start);
   for (int i = 0; i < kExos; ++i) {
@@ -110,7 +110,7 @@ void Engine::collect() {
                       w->failed() ? "the session writer failed" : "the log ring overflowed");
 }
 
-// 3. Estimate per exo; then the torque states follow the drives.
+// estimate: per exo; then the torque states follow the drives.
 void Engine::estimate() {
   for (int i = 0; i < kExos; ++i) {
     measure(i);
@@ -120,7 +120,7 @@ void Engine::estimate() {
   update_torque_states();
 }
 
-// 4. Couple: the desired interaction torques of both exos from both states.
+// couple: the desired interaction torques of both exos from both states.
 void Engine::couple() {
   for (auto& in : s_.coupling_in) in.swing_valid = false;
   const bool active = torque_.both_enabled() && s_.reading[0].all_operation_enabled &&
@@ -156,12 +156,12 @@ void Engine::couple() {
     for (int i = 0; i < kExos; ++i) s_.desired[i] = supervisor_.drop_torque(i, s_.dt);
 }
 
-// 5. WECC per exo.
+// control: WECC per exo.
 void Engine::control() {
   for (int i = 0; i < kExos; ++i) render(i);
 }
 
-// 6. Supervise: the reaction to anything raised in this tick, applied to this tick's commands;
+// supervise: the reaction to anything raised in this tick, applied to this tick's commands;
 // the end of an abort's ramp; what a stopped exo is commanded.
 void Engine::supervise() {
   react_to_faults();
@@ -178,7 +178,7 @@ void Engine::supervise() {
   }
 }
 
-// 7. Write the target torques.
+// write: the target torques.
 void Engine::write() {
   for (int i = 0; i < kExos; ++i) {
     const model::Vec4& c = s_.command[i];
@@ -188,14 +188,14 @@ void Engine::write() {
   }
 }
 
-// 8. Log: one row per exo, then this tick's trial end (after the trial's last rows).
+// log: one row per exo, then this tick's trial end (after the trial's last rows).
 void Engine::log() {
   for (int i = 0; i < kExos; ++i) log_->fill_row(i, s_, trial_.index());
   log_->push_rows(s_, clock_->stepped(), options_.stepped_log_backlog);
   if (trial_.ending() && coupling_idle()) finish_trial();
 }
 
-// 9. Publish the snapshot (seqlock: never blocks).
+// publish: the snapshot (seqlock: never blocks).
 void Engine::publish() {
   Snapshot s;
   s.version = static_cast<std::uint64_t>(s_.tick + 1);

@@ -1,5 +1,5 @@
 #pragma once
-// Real-time set-up of the loop thread (LIBRARY-NOTES.md "Timing on these machines"): SCHED_FIFO
+// Real-time set-up of the loop thread (docs/libraries.md, The machines): SCHED_FIFO
 // and mlockall where permitted, and glibc's allocator told to keep its memory (so a locked,
 // pre-faulted heap stays mapped). What was granted is reported in one line for the start-up
 // output, e.g. "real-time: SCHED_FIFO 80 granted, memory locked" or

@@ -1,8 +1,9 @@
 #pragma once
-// The safety supervisor: the "supervise" stage of every tick (DESIGN.md step 5). It collects
-// faults, latches them, and decides the reaction level, from ONE table (kFaultTable in
-// supervisor.cpp, the same table as in exodyad-safety(7); a test compares the two) that says for
-// each kind of fault what happens:
+// The safety supervisor (docs/architecture.md, The tick): its checks run where their inputs
+// first exist (collect, estimate, couple, control) and its reaction in the "supervise" stage of
+// every tick. It collects faults, latches them, and decides the reaction level, from ONE table
+// (kFaultTable in supervisor.cpp, the same table as in exodyad-safety(7); a test compares the
+// two) that says for each kind of fault what happens:
 //   level 1 kDropCoupling  the coupling is dropped on both exos: from the tick of the fault the
 //                          desired interaction torques no longer come from the partner; they
 //                          fade from their last value to zero within
@@ -14,7 +15,7 @@
 //                          keeps transparency);
 //   level 3 kStopBoth      both exos are stopped.
 // A fault on either exo always drops the coupling on both in the same tick: an unsafe motion
-// must never be transmitted to the partner (DESIGN.md).
+// must never be transmitted to the partner.
 //
 // Where it runs in the tick: the checks of a tick's inputs (readings, device events, the handle,
 // strain gauges, measured joint state, estimates and tilt) run as soon as those exist, before
