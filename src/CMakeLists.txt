@@ -10,7 +10,7 @@ function(exodyad_add_layer name)
 endfunction()
 
 foreach(layer can canopen model control coupling sim devices log analysis display
-              engine script hardware host repl cli)
+              engine backends script hardware host repl cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/CMakeLists.txt)
     add_subdirectory(${layer})
   endif()

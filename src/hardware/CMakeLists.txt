@@ -2,5 +2,5 @@
 # script layer's schemas into the engine's whole configuration, engine::DyadConfig.
 exodyad_add_layer(hardware
   SOURCES hardware.cpp hardware_schema.cpp user_profiles.cpp
-  DEPS exodyad::script exodyad::engine exodyad::devices exodyad::display exodyad::model
+  DEPS exodyad::script exodyad::engine exodyad::backends exodyad::devices exodyad::display exodyad::model
        exodyad::sim)

@@ -3,5 +3,5 @@
 # (the status line, the prompts' answers).
 exodyad_add_layer(host
   SOURCES engine_host.cpp engine_host_display.cpp operator_terminal.cpp
-  DEPS exodyad::hardware exodyad::script exodyad::engine exodyad::display exodyad::log
+  DEPS exodyad::hardware exodyad::script exodyad::engine exodyad::backends exodyad::display exodyad::log
        exodyad::model exodyad::sim)

@@ -154,6 +154,8 @@ class Walker {
   // Reference posture and velocity at the current phase (pitch = trunk lean).
   void reference(Vec5& q, Vec5& qd) const;
 
+  // Throws std::invalid_argument naming what set_visual_reference() would refuse.
+  void check_visual_reference(const VisualReference& reference) const;
   void set_visual_reference(const VisualReference& reference);
   void clear_visual_reference() { visual_target_ = 0, visual_dead_time_ = 0; }
   double visual_weight() const { return visual_weight_; }

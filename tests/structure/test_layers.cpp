@@ -34,6 +34,13 @@ TEST(Layers, TheSourceTreeKeepsTheGraphOfSrcLayersTxt) {
   EXPECT_TRUE(violations.empty()) << joined(violations);
 }
 
+TEST(Layers, TheEngineNeitherIncludesNorLinksTheSimulator) {
+  // What the graph says, asked directly: the file may not grant it without this test noticing.
+  const auto graph = parse_layer_graph(read(kSource / "src/layers.txt"), "src/layers.txt");
+  ASSERT_TRUE(graph.may_include.count("engine"));
+  EXPECT_FALSE(graph.may_include.at("engine").count("sim"));
+}
+
 class PlantedTree : public ::testing::Test {
  protected:
   void SetUp() override {
