@@ -15,8 +15,7 @@ std::uint32_t frame_bits(const Frame& frame) {
   return frame_bits(frame.dlc, frame.extended, frame.rtr);
 }
 
-double load_percent(std::span<const PeriodicFrame> frames, double rate_hz,
-                    std::uint32_t bitrate) {
+double load_percent(std::span<const PeriodicFrame> frames, double rate_hz, std::uint32_t bitrate) {
   double bits_per_cycle = 0.0;
   for (const PeriodicFrame& f : frames)
     bits_per_cycle += static_cast<double>(f.per_cycle) * frame_bits(f.data_bytes, f.extended);

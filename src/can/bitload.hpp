@@ -26,7 +26,6 @@ struct PeriodicFrame {
 };
 
 // Percentage of the bitrate a set of frames repeated at `rate_hz` occupies.
-double load_percent(std::span<const PeriodicFrame> frames, double rate_hz,
-                    std::uint32_t bitrate);
+double load_percent(std::span<const PeriodicFrame> frames, double rate_hz, std::uint32_t bitrate);
 
 }  // namespace exodyad::can

@@ -44,7 +44,7 @@ enum class ReceiveStatus : std::uint8_t { Frame, Timeout, Down };
 struct BusCounters {
   std::uint64_t frames_sent = 0;
   std::uint64_t frames_received = 0;
-  std::uint64_t bits_sent = 0;      // bits on the wire, worst-case stuffing (see bitload.hpp)
+  std::uint64_t bits_sent = 0;  // bits on the wire, worst-case stuffing (see bitload.hpp)
   std::uint64_t bits_received = 0;
   std::uint64_t send_failures = 0;  // any SendStatus other than Ok
   std::uint64_t rx_overruns = 0;    // frames dropped because the receive queue was full

@@ -81,13 +81,14 @@ std::vector<Token> tokenize(const std::string& s) {
       out.push_back({Tok::Name, s.substr(i, j - i), line});
       i = j;
     } else if (std::isdigit(static_cast<unsigned char>(c)) ||
-               (c == '.' && i + 1 < s.size() && std::isdigit(static_cast<unsigned char>(s[i + 1])))) {
+               (c == '.' && i + 1 < s.size() &&
+                std::isdigit(static_cast<unsigned char>(s[i + 1])))) {
       std::size_t j = i;
       while (j < s.size()) {
         const char d = s[j];
-        const bool exponent_sign = (d == '+' || d == '-') && j > i &&
-                                   (s[j - 1] == 'e' || s[j - 1] == 'E' || s[j - 1] == 'p' ||
-                                    s[j - 1] == 'P');
+        const bool exponent_sign =
+            (d == '+' || d == '-') && j > i &&
+            (s[j - 1] == 'e' || s[j - 1] == 'E' || s[j - 1] == 'p' || s[j - 1] == 'P');
         if (!(std::isalnum(static_cast<unsigned char>(d)) || d == '.' || exponent_sign)) break;
         ++j;
       }
@@ -122,7 +123,7 @@ struct Frame {
   bool in_return = false;
   int root = 0;  // which top-level constructor the frame is part of
   int positional = 0;
-  int nest = 0;            // open ( and [ inside the frame's current field
+  int nest = 0;             // open ( and [ inside the frame's current field
   bool field_start = true;  // the next token begins a field
   std::string field;        // key of the current field ("[3]" for a positional one)
 };

@@ -1,8 +1,8 @@
-#include "can/bitload.hpp"
-
 #include <gtest/gtest.h>
 
 #include <array>
+
+#include "can/bitload.hpp"
 
 namespace exodyad::can {
 namespace {
@@ -10,8 +10,8 @@ namespace {
 // Frames whose worst-case length is known from ISO 11898-1 arithmetic:
 // 44 + 8n fixed bits + 3 IFS, plus one stuff bit per 4 of the 34 + 8n stuffed.
 TEST(FrameBits, StandardFramesOfKnownLength) {
-  EXPECT_EQ(frame_bits(0), 55u);   // SYNC
-  EXPECT_EQ(frame_bits(2), 75u);   // NMT command, target torque RPDO
+  EXPECT_EQ(frame_bits(0), 55u);  // SYNC
+  EXPECT_EQ(frame_bits(2), 75u);  // NMT command, target torque RPDO
   EXPECT_EQ(frame_bits(4), 95u);
   EXPECT_EQ(frame_bits(8), 135u);  // full PDO
 }

@@ -1,10 +1,10 @@
-#include "can/virtual_bus.hpp"
-
 #include <gtest/gtest.h>
 
 #include <array>
 #include <thread>
 #include <vector>
+
+#include "can/virtual_bus.hpp"
 
 namespace exodyad::can {
 namespace {

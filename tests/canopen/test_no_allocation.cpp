@@ -9,8 +9,8 @@
 
 #include "canopen/cia402_drive.hpp"
 #include "canopen/drive_setup.hpp"
-#include "fixture.hpp"
 #include "counting_new.hpp"
+#include "fixture.hpp"
 
 namespace exodyad::canopen::testing {
 namespace {

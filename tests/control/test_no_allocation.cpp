@@ -9,9 +9,9 @@
 
 #include "control/state_estimator.hpp"
 #include "control/wecc.hpp"
+#include "counting_new.hpp"
 #include "plant.hpp"
 #include "wecc_test_support.hpp"
-#include "counting_new.hpp"
 
 namespace exodyad::control {
 namespace {

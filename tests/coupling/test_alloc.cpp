@@ -6,8 +6,8 @@
 #include <new>
 #include <vector>
 
-#include "helpers.hpp"
 #include "counting_new.hpp"
+#include "helpers.hpp"
 
 namespace {
 char* volatile g_sink = nullptr;

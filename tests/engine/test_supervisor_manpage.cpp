@@ -51,8 +51,7 @@ std::string level(Reaction r) { return std::to_string(static_cast<int>(r)); }
 TEST(SafetyManPage, FaultTableIsTheCodesTable) {
   const std::vector<PageRow> rows = page_rows();
   ASSERT_EQ(rows.size(), static_cast<std::size_t>(kFaultKinds))
-      << kPage << ": the FAULTS table has " << rows.size() << " rows, kFaultTable "
-      << kFaultKinds;
+      << kPage << ": the FAULTS table has " << rows.size() << " rows, kFaultTable " << kFaultKinds;
   for (int k = 0; k < kFaultKinds; ++k) {
     const FaultRule& f = kFaultTable[k];
     const PageRow& p = rows[k];

@@ -7,8 +7,8 @@
 #include <cstdlib>
 #include <new>
 
-#include "sim_fixture.hpp"
 #include "counting_new.hpp"
+#include "sim_fixture.hpp"
 
 namespace exodyad::sim {
 namespace {

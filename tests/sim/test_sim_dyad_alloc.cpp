@@ -7,9 +7,9 @@
 #include <cstdlib>
 #include <new>
 
+#include "counting_new.hpp"
 #include "sim/sim_dyad.hpp"
 #include "x2_fixture.hpp"
-#include "counting_new.hpp"
 
 namespace exodyad::sim::testing {
 namespace {
