@@ -1,9 +1,10 @@
 // The supervisor's table and levels: a fault on either exo drops the coupling on both; an
 // exo-specific fault stops that exo (level 2), faults on both or of the dyad stop both (level 3);
-// faults latch until clear(). Then each check of issue 11 on hand-made inputs: the handle, strain
-// gauges (saturated, stuck), the measured joint state against the limits plus margins, the
-// commands against the limits, tilt, the coupling's interaction-torque limits, loop overruns; the
-// level-1 fade; the conditions that refuse a recovery; the new configuration fields.
+// faults latch until clear(). Then each check of the safety supervisor (exodyad-safety(7)) on
+// hand-made inputs: the handle, strain gauges (saturated, stuck), the measured joint state against
+// the limits plus margins, the commands against the limits, tilt, the coupling's interaction-torque
+// limits, loop overruns; the level-1 fade; the conditions that refuse a recovery; the new
+// configuration fields.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -25,7 +26,8 @@ TEST(FaultTable, OneRowPerKindInOrderWithDocumentation) {
     EXPECT_EQ(static_cast<int>(kFaultTable[k].kind), k);
     EXPECT_NE(std::string(kFaultTable[k].name), "");
     EXPECT_NE(std::string(kFaultTable[k].why), "");
-    // Every fault at least drops the coupling (DESIGN.md: a fault on either exo drops it on both).
+    // Every fault at least drops the coupling (a fault on either exo drops it on both:
+    // docs/architecture.md).
     EXPECT_GE(kFaultTable[k].on_exo, Reaction::kDropCoupling);
     EXPECT_GE(kFaultTable[k].on_dyad, Reaction::kDropCoupling);
   }
@@ -119,7 +121,7 @@ TEST(Supervisor, DyadFaultsStopBoth) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Issue 11's checks.
+// The supervisor's checks, one by one (exodyad-safety(7)).
 
 constexpr double kDt = 0.003;  // s, one tick (the values below are derived from it)
 

@@ -5,7 +5,7 @@ exodyad_add_test(test_engine_integration
           test_engine_realtime.cpp
   LIBS exodyad::backends
   LABELS integration threads)
-# Fault injection (issue 11): every fault against the simulated dyad, stepped clock.
+# Fault injection (exodyad-safety(7)): every fault against the simulated dyad, stepped clock.
 exodyad_add_test(test_faults
   SOURCES test_faults.cpp
   LIBS exodyad::backends

@@ -12,7 +12,7 @@ namespace {
 
 using ::testing::HasSubstr;
 
-// The X2's periodic traffic on its main channel by hand (X2-FACTS, devices/bus_frames.hpp):
+// The X2's periodic traffic on its main channel by hand (docs/hardware.md, devices/bus_frames.hpp):
 // per cycle SYNC (0 bytes), per drive TPDO1 (4 bytes), TPDO2 (8) and RPDO1 (4), 4 strain gauges
 // and 2 feet (8 bytes each), the handle (4 bytes); heartbeats (1 byte) of the master and the 11
 // nodes every 50 ms. Worst-case stuffed standard frame with n bytes: 47 + 8n + floor((33+8n)/4)

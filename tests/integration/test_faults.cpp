@@ -1,5 +1,5 @@
-// Fault injection (issue 11): every single fault, injected into the simulated dyad during a
-// coupled trial (hard joint coupling, stepped clock), ends in a safe state for both users with
+// Fault injection (exodyad-safety(7)): every single fault, injected into the simulated dyad during
+// a coupled trial (hard joint coupling, stepped clock), ends in a safe state for both users with
 // the log intact. Each test asserts the reaction level, the time to reach it (the partner
 // decoupled in the same tick, the faulty exo safe within 3 ticks), no torque above the limits at
 // any time (every log row and every tick at the simulated drives) and a complete log with the

@@ -1,7 +1,7 @@
 #pragma once
 // Fault injection against the whole engine (simulated dyad, stepped clock, a session folder):
 // a coupled trial, a trace of every tick (snapshot and the torque the simulated drives applied),
-// and the checks issue 11 asks of every fault: the reaction level, the time to reach it (the
+// and the checks the supervisor owes every fault: the reaction level, the time to reach it (the
 // partner decoupled in the same tick, the faulty exo safe within 3 ticks), no torque above the
 // limits at any time, and a complete, valid log with the fault in events.csv.
 #include <gmock/gmock.h>
