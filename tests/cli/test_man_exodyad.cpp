@@ -231,7 +231,9 @@ TEST(ManExodyad, OptionsMayFollowTheOperands) {
   ASSERT_NE(page_text().find("\nOptions may be given before or after the operands.\n"),
             std::string::npos);
   const CommandTree& tree = commands();
-  for (const auto& [path, options] : tree) {
+  for (const auto& command : tree) {
+    // A name, not a structured binding: clang 14 (the sanitizer stages') cannot capture those.
+    const std::string& path = command.first;
     if (path.empty()) continue;  // exodyad's own options come before its command
     const bool has_commands = std::any_of(tree.begin(), tree.end(), [&](const auto& other) {
       return other.first.rfind(path + " ", 0) == 0;
