@@ -7,13 +7,19 @@ namespace exodyad::devices {
 using canopen::PdoDirection;
 using canopen::SdoResult;
 
-namespace {
-
 std::string hex(std::uint32_t v, int digits) {
   char b[16];
   std::snprintf(b, sizeof b, "0x%0*X", digits, v);
   return b;
 }
+
+std::string object_label(std::uint16_t index, std::uint8_t sub, const char* name) {
+  char b[16];
+  std::snprintf(b, sizeof b, "0x%04X:%02X ", index, sub);
+  return b + std::string(name);
+}
+
+namespace {
 
 std::string type_text(std::uint8_t t) {
   if (t == 1) return "on every SYNC";

@@ -42,4 +42,9 @@ std::string pdo_difference(const PdoParameters& read, const DrivePdo& expected);
 // "TPDO1" / "RPDO4".
 std::string pdo_name(canopen::PdoDirection direction, unsigned number);
 
+// Texts of the start-up's and probe's messages: "0x%0*X" with `digits` hex digits, and
+// "0xIIII:SS name" for an object.
+std::string hex(std::uint32_t v, int digits);
+std::string object_label(std::uint16_t index, std::uint8_t sub, const char* name);
+
 }  // namespace exodyad::devices

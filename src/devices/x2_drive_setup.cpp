@@ -21,18 +21,6 @@ using canopen::SdoResult;
 
 namespace {
 
-std::string hex(std::uint32_t v, int digits) {
-  char b[16];
-  std::snprintf(b, sizeof b, "0x%0*X", digits, v);
-  return b;
-}
-
-std::string object(std::uint16_t index, std::uint8_t sub, const char* name) {
-  char b[24];
-  std::snprintf(b, sizeof b, "0x%04X:%02X ", index, sub);
-  return b + std::string(name);
-}
-
 template <class T>
 std::string shown(T v) {
   if constexpr (sizeof(T) == 4 && std::is_unsigned_v<T>) return hex(v, 8);
@@ -55,18 +43,18 @@ class DriveSdo {
   std::string read(std::uint16_t index, std::uint8_t sub, const char* name, T& out) {
     const SdoResult r = sdo_.read(node_, index, sub, out);
     if (r.ok()) return {};
-    return where_ + "reading " + object(index, sub, name) + ": " + r.message();
+    return where_ + "reading " + object_label(index, sub, name) + ": " + r.message();
   }
   template <class T>
   std::string write(std::uint16_t index, std::uint8_t sub, const char* name, T value) {
     SdoResult r = sdo_.write(node_, index, sub, value);
     if (!r.ok())
-      return where_ + "writing " + shown(value) + " to " + object(index, sub, name) + ": " +
+      return where_ + "writing " + shown(value) + " to " + object_label(index, sub, name) + ": " +
              r.message();
     T back{};
     if (std::string e = read(index, sub, name, back); !e.empty()) return e;
     if (back == value) return {};
-    return where_ + object(index, sub, name) + ": wrote " + shown(value) + ", read back " +
+    return where_ + object_label(index, sub, name) + ": wrote " + shown(value) + ", read back " +
            shown(back);
   }
 

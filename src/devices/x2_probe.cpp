@@ -53,18 +53,6 @@ int ProbeReport::differences() const {
 
 namespace {
 
-std::string hex(std::uint32_t v, int digits) {
-  char b[16];
-  std::snprintf(b, sizeof b, "0x%0*X", digits, v);
-  return b;
-}
-
-std::string obj(std::uint16_t index, std::uint8_t sub, const char* name) {
-  char b[16];
-  std::snprintf(b, sizeof b, "0x%04X:%02X ", index, sub);
-  return b + std::string(name);
-}
-
 std::string ms(unsigned v) { return std::to_string(v) + " ms"; }
 
 std::string consumer_text(std::uint32_t v) {
@@ -139,7 +127,7 @@ class Scan {
     T v{};
     const SdoResult r = sdo_.read(node, index, sub, v);
     if (r.ok()) return v;
-    add(where(node), obj(index, sub, name), r.text(), expected, V::NotReadable);
+    add(where(node), object_label(index, sub, name), r.text(), expected, V::NotReadable);
     return std::nullopt;
   }
 
@@ -159,26 +147,28 @@ class Scan {
                                   std::to_string(beats_[node]) + " heartbeats",
         "", V::Info);
     if (r.ok())
-      add(where(node), obj(0x1000, 0, "device type"),
+      add(where(node), object_label(0x1000, 0, "device type"),
           hex(type, 8) + " (CiA " + std::to_string(type & 0xFFFF) + ")", "", V::Info);
     else
-      add(where(node), obj(0x1000, 0, "device type"), r.text(), "", V::NotReadable);
+      add(where(node), object_label(0x1000, 0, "device type"), r.text(), "", V::NotReadable);
     static constexpr const char* kIdentity[] = {"vendor-ID", "product code", "revision number",
                                                 "serial number"};
     for (std::uint8_t s = 1; s <= 4; ++s)
       if (auto v = read<std::uint32_t>(node, 0x1018, s, kIdentity[s - 1]))
-        add(where(node), obj(0x1018, s, kIdentity[s - 1]), hex(*v, 8), "", V::Info);
+        add(where(node), object_label(0x1018, s, kIdentity[s - 1]), hex(*v, 8), "", V::Info);
     if (auto v = read<std::uint8_t>(node, 0x1001, 0, "error register"))
-      judge(where(node), obj(0x1001, 0, "error register"), hex(*v, 2), "0x00 (no error)", *v == 0,
-            false);
+      judge(where(node), object_label(0x1001, 0, "error register"), hex(*v, 2), "0x00 (no error)",
+            *v == 0, false);
     if (auto n = read<std::uint8_t>(node, 0x1003, 0, "number of errors")) {
-      add(where(node), obj(0x1003, 0, "number of errors"), std::to_string(*n), "", V::Info);
+      add(where(node), object_label(0x1003, 0, "number of errors"), std::to_string(*n), "",
+          V::Info);
       for (std::uint8_t s = 1; s <= *n && s <= 8; ++s)
         if (auto e = read<std::uint32_t>(node, 0x1003, s, "standard error field"))
-          add(where(node), obj(0x1003, s, "standard error field"), hex(*e, 8), "", V::Info);
+          add(where(node), object_label(0x1003, s, "standard error field"), hex(*e, 8), "",
+              V::Info);
     }
     if (auto v = read<std::uint16_t>(node, 0x1017, 0, "producer heartbeat time"))
-      judge(where(node), obj(0x1017, 0, "producer heartbeat time"), ms(*v),
+      judge(where(node), object_label(0x1017, 0, "producer heartbeat time"), ms(*v),
             heartbeat_written ? ms(hw_.heartbeat.node_period_ms) : ms(*v),
             !heartbeat_written || *v == hw_.heartbeat.node_period_ms, heartbeat_written);
     return true;
@@ -194,35 +184,37 @@ class Scan {
           hw_.heartbeat.drive_consumer_ms
               ? canopen::heartbeat_consumer_entry(hw_.master_node, hw_.heartbeat.drive_consumer_ms)
               : *v;
-      judge(w, obj(0x1016, 1, "consumer heartbeat time"), consumer_text(*v), consumer_text(want),
-            *v == want, true);
+      judge(w, object_label(0x1016, 1, "consumer heartbeat time"), consumer_text(*v),
+            consumer_text(want), *v == want, true);
     }
     const canopen::ModeOfOperation mode = mode_of_operation(s.drive_mode);
     if (auto v = read<std::uint32_t>(n, cia402::kSupportedModes, 0, "supported drive modes")) {
-      judge(w, obj(cia402::kSupportedModes, 0, "supported drive modes"),
+      judge(w, object_label(cia402::kSupportedModes, 0, "supported drive modes"),
             hex(*v, 8) + ": " + canopen::supported_modes_text(*v),
             std::string("lists ") + canopen::to_string(mode) + " (drive_mode \"" +
                 to_string(s.drive_mode) + "\")",
             (*v & canopen::supported_mode_bit(mode)) != 0, false);
     }
     if (auto v = read<std::int8_t>(n, cia402::kModesDisplay, 0, "modes of operation display"))
-      judge(w, obj(cia402::kModesDisplay, 0, "modes of operation display"), std::to_string(*v),
-            std::to_string(static_cast<int>(mode)), *v == static_cast<int>(mode), true);
+      judge(w, object_label(cia402::kModesDisplay, 0, "modes of operation display"),
+            std::to_string(*v), std::to_string(static_cast<int>(mode)),
+            *v == static_cast<int>(mode), true);
     const auto rated =
         static_cast<std::uint32_t>(std::lround(hw_.drives[j].motor_rated_torque * 1000));
     if (auto v = read<std::uint32_t>(n, cia402::kMotorRatedTorque, 0, "motor rated torque"))
-      judge(w, obj(cia402::kMotorRatedTorque, 0, "motor rated torque"), std::to_string(*v) + " mNm",
-            std::to_string(rated) + " mNm (drives.motor_rated_torque)", *v == rated, false);
+      judge(w, object_label(cia402::kMotorRatedTorque, 0, "motor rated torque"),
+            std::to_string(*v) + " mNm", std::to_string(rated) + " mNm (drives.motor_rated_torque)",
+            *v == rated, false);
     if (auto v = read<std::uint16_t>(n, cia402::kMaxTorque, 0, "max torque")) {
       const std::uint16_t want = hw_.drive_torque_limit > 0
                                      ? nm_to_torque_limit(hw_.drive_torque_limit, hw_.drives[j])
                                      : *v;
-      judge(w, obj(cia402::kMaxTorque, 0, "max torque"),
+      judge(w, object_label(cia402::kMaxTorque, 0, "max torque"),
             std::to_string(*v) + " per mille (" + fmt(*v * hw_.drives[j].torque_unit(), 1) + " Nm)",
             std::to_string(want) + " per mille", *v == want, true);
     }
     if (auto v = read<std::int32_t>(n, cia402::kPositionActual, 0, "position actual value"))
-      add(w, obj(cia402::kPositionActual, 0, "position actual value"),
+      add(w, object_label(cia402::kPositionActual, 0, "position actual value"),
           std::to_string(*v) + " counts (" +
               fmt(counts_to_rad(*v, hw_.drives[j]) * 180 / std::numbers::pi, 1) + " deg)",
           "", V::Info);
@@ -230,14 +222,16 @@ class Scan {
                                     "abort connection option code")) {
       const std::string got = std::to_string(*v) + " (" + canopen::abort_connection_text(*v) + ")";
       if (s.abort_connection_option >= 0)
-        judge(w, obj(cia402::kAbortConnectionOption, 0, "abort connection option code"), got,
-              std::to_string(s.abort_connection_option), *v == s.abort_connection_option, true);
+        judge(w, object_label(cia402::kAbortConnectionOption, 0, "abort connection option code"),
+              got, std::to_string(s.abort_connection_option), *v == s.abort_connection_option,
+              true);
       else
-        judge(w, obj(cia402::kAbortConnectionOption, 0, "abort connection option code"), got,
-              "not 0 (kept)", *v != 0, false);
+        judge(w, object_label(cia402::kAbortConnectionOption, 0, "abort connection option code"),
+              got, "not 0 (kept)", *v != 0, false);
     }
     if (auto v = read<std::int16_t>(n, cia402::kQuickStopOption, 0, "quick stop option code"))
-      judge(w, obj(cia402::kQuickStopOption, 0, "quick stop option code"), std::to_string(*v),
+      judge(w, object_label(cia402::kQuickStopOption, 0, "quick stop option code"),
+            std::to_string(*v),
             hw_.quick_stop_option >= 0 ? std::to_string(hw_.quick_stop_option) : std::to_string(*v),
             hw_.quick_stop_option < 0 || *v == hw_.quick_stop_option, true);
     for (const DrivePdo& p : drive_layout(s.pdo_layout, n)) {

@@ -6,6 +6,7 @@
 #include "canopen/pdo_config.hpp"
 #include "devices/units.hpp"
 #include "devices/x2_device.hpp"
+#include "devices/x2_drive_objects.hpp"
 #include "devices/x2_layout.hpp"
 
 namespace exodyad::devices {
@@ -22,12 +23,6 @@ StartupResult failure(std::string message, std::vector<NodeId> nodes = {}) {
   r.message = std::move(message);
   r.failed_nodes = std::move(nodes);
   return r;
-}
-
-std::string hex(unsigned v) {
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "0x%03X", v);
-  return buf;
 }
 
 }  // namespace
@@ -98,9 +93,9 @@ StartupResult X2Device::configure_imu() {
   }
   if (imu_.complete()) return {};
   std::string msg = prefix() + "IMU (network id " + std::to_string(c.network_id) + ", replies on " +
-                    hex(technaid::reply_id(c)) + ") did not answer a poll on " + hex(c.poll_id) +
-                    " within " + std::to_string(c.reply_timeout_ms) + " ms on " +
-                    std::string(bus.name());
+                    hex(technaid::reply_id(c), 3) + ") did not answer a poll on " +
+                    hex(c.poll_id, 3) + " within " + std::to_string(c.reply_timeout_ms) +
+                    " ms on " + std::string(bus.name());
   return failure(msg);
 }
 
