@@ -22,7 +22,8 @@
 // jerk model would spread that step over its bandwidth as a spurious acceleration pulse (hundreds
 // of rad/s^2, which a controller compensating inertia would then push with). When the velocity
 // innovation exceeds impulse_gate standard deviations of its prediction, the channel treats the
-// step as an impulse: it takes the measured position and velocity, keeps its acceleration, and
+// step as an impulse: it takes the measured position and velocity, starts its acceleration afresh
+// (rest, with the start-up uncertainty: not spread from the step, not kept from before it), and
 // reports the impulse (the interaction-torque estimate must not attribute a ground impact to the
 // wearer).
 //
@@ -108,9 +109,13 @@ class KinematicKalman {
     qd_[i] = qd;
     qdd_[i] = 0.0;
     const double sv = n.velocity * kScale;
-    // The acceleration is unknown at start: of the order of a gait's (tens of rad/s^2).
+    p_[i] = {n.position * n.position, 0.0, 0.0, sv * sv, 0.0, unknown_acceleration_variance()};
+  }
+  // The acceleration is unknown at start and after an impulse: of the order of a gait's (tens
+  // of rad/s^2), in scaled units.
+  static constexpr double unknown_acceleration_variance() {
     const double sa = 50.0 * kScale * kScale;
-    p_[i] = {n.position * n.position, 0.0, 0.0, sv * sv, 0.0, sa * sa};
+    return sa * sa;
   }
 
   void predict(int i, double dt) {
@@ -153,11 +158,15 @@ class KinematicKalman {
     const double rv = sv * sv;
     const double yv = (zv - qd_[i]) * kScale;
     if (yv * yv > n.impulse_gate * n.impulse_gate * (p[3] + rv)) {
-      // An impulse: the velocity stepped. Take the measurements, keep the acceleration.
+      // An impulse: the velocity stepped (an impact, or a sample that came late). Take the
+      // measurements; the acceleration across the step is unknown again, as at start. Keeping
+      // it instead chains impulses: when the kept value is wrong (a late sample's catch-up
+      // makes it so) each next tick contradicts it, is an impulse too, and never corrects it.
       impulse_[static_cast<std::size_t>(i)] = true;
       q_[i] = zq;
       qd_[i] = zv;
-      p = {rq, 0.0, 0.0, rv, 0.0, p[5]};
+      qdd_[i] = 0.0;
+      p = {rq, 0.0, 0.0, rv, 0.0, unknown_acceleration_variance()};
       return;
     }
     // Position (h = [1 0 0]), then velocity (h = [0 1 0] in scaled units).

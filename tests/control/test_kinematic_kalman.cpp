@@ -109,6 +109,42 @@ TEST(KinematicKalman, AnImpactIsAVelocityStepNotAnAccelerationPulse) {
   }
 }
 
+// A sample that arrives late (the engine holds the last one for a tick, then the fresh one
+// comes) on a gait-like motion at 100 Hz: the stale tick and the catch-up may be impulses, but
+// an impulse must not keep an acceleration that the next ticks then contradict, each one an
+// impulse again. Left so, the interaction-torque estimate that skips impulse ticks stays frozen
+// for as long as the chain lasts (seen across processes in real time: 0.67 s).
+TEST(KinematicKalman, ALateSampleDoesNotStartAChainOfImpulses) {
+  const double dt = 0.01, w = 2 * std::numbers::pi / 1.1;
+  const auto q_at = [&](double t) { return 0.6 * std::sin(w * t); };
+  const auto qd_at = [&](double t) { return 0.6 * w * std::cos(w * t); };
+  const auto qdd_at = [&](double t) { return -0.6 * w * w * std::sin(w * t); };
+  int worst_chain = 0, late_ticks = 0;
+  double worst_error_after = 0.0;
+  for (int glitch = 0; glitch < 20; ++glitch) {
+    KinematicKalman<1> kf({x2_joint()});
+    const int late = 200 + 7 * glitch;  // different phases of the stride
+    int chain = 0, longest = 0;
+    for (int k = 0; k < 400; ++k) {
+      const int sample = k == late ? k - 1 : k;  // the late tick repeats the previous sample
+      kf.step(v1(q_at(sample * dt)), v1(qd_at(sample * dt)), dt);
+      chain = kf.impulse(0) ? chain + 1 : 0;
+      longest = std::max(longest, chain);
+      if (k > late + 10)
+        worst_error_after =
+            std::max(worst_error_after, std::abs(kf.acceleration()[0] - qdd_at(k * dt)));
+    }
+    worst_chain = std::max(worst_chain, longest);
+    late_ticks += 1;
+  }
+  std::printf(
+      "%d late samples: longest chain of impulses %d ticks, worst acceleration error "
+      "10 ticks later %.3f rad/s^2\n",
+      late_ticks, worst_chain, worst_error_after);
+  EXPECT_LE(worst_chain, 2);
+  EXPECT_LT(worst_error_after, 1.0);
+}
+
 TEST(KinematicKalman, UnmeasuredChannelsArePredictedFromTheirMotion) {
   KinematicChannelNoise n;
   KinematicKalman<2> kf({n, n});

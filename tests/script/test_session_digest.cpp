@@ -40,11 +40,11 @@ constexpr const char* kProtocol =
 // Recorded on main before the engine was split into parts (seed 1, hw/sim-dyad.lua).
 const std::map<std::string, std::string> kRecorded = {
     {"events.csv", "07bad8203a2b6bfbe1fd50f9801481217033172bda2dee7a1cf93c9f74c7684f"},
-    {"idle.csv", "61c76f0085c69523291875aad7ccd99e9a71e24b44015aa0a2fe964be8efe243"},
-    {"trial_01_free.csv", "23480dccce9b435c1ac8eeb365b09a0971ade871cd5f97323dc43c94140632cb"},
-    {"trial_02_hard.csv", "673b8a7ba2767f18b3e43f448354d6247e956f1dd9dac3430d473e99664ba419"},
-    {"trial_03_led.csv", "d5290a3fcd58f16e4c0954c6a25f0d064a5eb33fc07a8f22b86c7d97369ef508"},
-    {"trial_04_task.csv", "8abe47683dc5e5b3a83d6763cac467d23bf6c26fec6e66f288e1b5c1431985e7"},
+    {"idle.csv", "6bff343dade929a2533f8d867f414dac673304a7f6ea32df0c4b4fda55e40965"},
+    {"trial_01_free.csv", "9b39656d4b04cb9aca43de50b897c0951129d0afe611b0dd860d4bdee6141f45"},
+    {"trial_02_hard.csv", "0608068571f1b105226d141ec9bd012112f323e1951852c711f8b7b2f67fcc45"},
+    {"trial_03_led.csv", "01cfcd69f1e0a314ce6f6eccc40bf85e610b86d4b5e0c853e3ef2e04f4f33b85"},
+    {"trial_04_task.csv", "1fd3f96ffe0d4d944d729857a01998f92c8e04caec187a7e81e62c522bad738b"},
 };
 
 std::string slurp(const fs::path& p) {
