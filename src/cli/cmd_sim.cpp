@@ -44,7 +44,8 @@ constexpr const char* kSimUsage =
     "(17..20), 2 foot sensors (33, 34) and the handle (9) per exo on its bus, and the\n"
     "backpack IMU (raw CAN, Technaid) on its IMU bus or, without one, on the exo's bus.\n"
     "The nodes power on in the X2's factory state (the drives' own PDO mapping, no\n"
-    "heartbeat); the drive options below change what the drives are at power-on. The\n"
+    "heartbeat); the drive options below change what the drives are at power-on. Each\n"
+    "user stands until his exo's four drives are in operation enabled, then walks. The\n"
     "plants advance with the wall clock whether or not SYNCs arrive: an engine that dies\n"
     "leaves drives that react by themselves, as their 0x6007 says, when their heartbeat\n"
     "consumer times out.\n"
@@ -110,6 +111,9 @@ sim::SimDyadConfig dyad_config(const SimOptions& o) {
   sim::SimDyadConfig c = sim::SimDyadConfig::defaults(o.urdf);
   c.seed = o.seed;
   c.control_period = o.period_ms / 1000.0;
+  // The users stand while the engine starts up and zeroes the strain gauges unloaded, then
+  // walk once their exo's torque is on (SimDyadConfig::walk_once_torque_on).
+  for (auto& p : c.plant) p.walking = false;
   c.firmware = {o.firmware, o.firmware};
   for (int i = 0; i < 2; ++i) {
     c.hw[i].can_interface = o.bus[i];

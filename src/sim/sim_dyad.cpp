@@ -131,6 +131,8 @@ void SimDyad::start() {
   if (running_) return;
   if (!rt_[0].main) throw std::logic_error("sim dyad: start() is for the real-time mode");
   stop_ = false;
+  for (int i = 0; i < 2; ++i)
+    waiting_for_torque_[i] = config_.walk_once_torque_on && !config_.plant[i].walking;
   for (auto& n : nodes_) n->power_on(Clock::now());
   for (int i = 0; i < 2; ++i) {
     threads_.emplace_back([this, i] { run_main(i); });
@@ -147,6 +149,14 @@ void SimDyad::stop() {
   threads_.clear();
   running_ = false;
 }
+
+namespace {
+bool torque_on(const X2Nodes& nodes) {
+  for (int j = 0; j < devices::kJoints; ++j)
+    if (nodes.drive_state(j) != canopen::Cia402State::OperationEnabled) return false;
+  return true;
+}
+}  // namespace
 
 void SimDyad::run_main(int i) {
   X2Nodes& nodes = *nodes_[i];
@@ -173,6 +183,10 @@ void SimDyad::run_main(int i) {
       nodes.advance(next);
       next += period;
       ++steps;
+    }
+    if (waiting_for_torque_[i] && torque_on(nodes)) {
+      exos_[i]->walker().set_walking(true);
+      waiting_for_torque_[i] = false;
     }
     if (next <= now) {  // too far behind: skip to now rather than burst
       const auto behind = (now - next) / period + 1;

@@ -39,6 +39,10 @@ struct SimDyadConfig {
   std::uint64_t seed = 1;
   double control_period = 0.003;         // s, the paper's 333 Hz
   std::array<X2Firmware, 2> firmware{};  // what each exo's nodes are at power-on
+  // Real time: a user whose plant starts standing (plant[i].walking false) starts walking once
+  // all four of his exo's drives are in operation enabled, as a person in an X2 waits for its
+  // torque. (Lockstep leaves starting to the caller: the engine knows when start-up is done.)
+  bool walk_once_torque_on = true;
 
   // The default dyad: hw defaults, paper users A and B, the plants on `urdf`.
   static SimDyadConfig defaults(const std::filesystem::path& urdf);
@@ -87,6 +91,8 @@ class SimDyad {
   void stop();  // joins the threads; idempotent
   bool running() const { return running_; }
   std::uint64_t overruns() const { return overruns_; }  // periods skipped, both exos
+  // Real time: user i stands until his exo's torque is on (walk_once_torque_on).
+  bool waiting_for_torque(int i) const { return waiting_for_torque_.at(i).load(); }
 
  private:
   class WallClock;
@@ -108,6 +114,7 @@ class SimDyad {
   std::atomic<bool> stop_{false};
   bool running_ = false;
   std::atomic<std::uint64_t> overruns_{0};
+  std::array<std::atomic<bool>, 2> waiting_for_torque_{};  // set by start(), cleared by run_main
 };
 
 }  // namespace exodyad::sim

@@ -186,8 +186,11 @@ class WallClock final : public devices::StartupClock {
   canopen::Time next_ = can::Clock::now();
 };
 
+// Also: the users stand while their exos start up, and B, whose torque is enabled, walks then;
+// A, whose drives stay switched on, keeps standing.
 TEST(SimDyadRealTime, EngineStopsAndTheDrivesStopByThemselves) {
   SimDyadConfig c = SimDyadConfig::defaults(EXODYAD_SOURCE_DIR "/hw/x2.urdf");
+  for (auto& p : c.plant) p.walking = false;
   can::VirtualBus bus[4] = {can::VirtualBus("a"), can::VirtualBus("a-imu"), can::VirtualBus("b"),
                             can::VirtualBus("b-imu")};
   std::unique_ptr<can::VirtualBus::Endpoint> sim_ep[4], ep[4];
@@ -200,10 +203,13 @@ TEST(SimDyadRealTime, EngineStopsAndTheDrivesStopByThemselves) {
       c, {{{sim_ep[0].get(), sim_ep[1].get()}, {sim_ep[2].get(), sim_ep[3].get()}}});
   devices::X2Device da(c.hw[0], *ep[0], ep[1].get()), db(c.hw[1], *ep[2], ep[3].get());
   dyad->start();
+  EXPECT_TRUE(dyad->waiting_for_torque(0));
+  EXPECT_TRUE(dyad->waiting_for_torque(1));
   WallClock clock;
   devices::X2Device* both[] = {&da, &db};
   const devices::StartupResult r = devices::X2Device::start_up(both, clock);
   ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_TRUE(dyad->waiting_for_torque(1));  // switched on is not torque on
   db.enable(clock.now());
   std::uint64_t fresh = 0;
   for (int k = 0; k < 60; ++k) {
@@ -214,6 +220,8 @@ TEST(SimDyadRealTime, EngineStopsAndTheDrivesStopByThemselves) {
   }
   EXPECT_GT(fresh, 60u);  // most cycles complete (timing is not asserted)
   EXPECT_TRUE(db.reading().all_operation_enabled);
+  EXPECT_TRUE(dyad->waiting_for_torque(0));
+  EXPECT_FALSE(dyad->waiting_for_torque(1));
   // The engine stops: the drives of B must report their heartbeat fault (EMCY 0x8130) by
   // themselves; wait for it on the bus (generously, this is wall-clock time).
   can::Frame f;
