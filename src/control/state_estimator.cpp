@@ -19,6 +19,10 @@ void EstimatorConfig::validate() const {
   check_cutoff("acceleration_cutoff_hz", acceleration_cutoff_hz);
   check_cutoff("interaction_cutoff_hz", interaction_cutoff_hz);
   check_cutoff("pitch_torque_cutoff_hz", pitch_torque_cutoff_hz);
+  if (!(impulse_hold_max >= 0.0 && impulse_hold_max <= 1.0)) {
+    throw std::invalid_argument("EstimatorConfig.impulse_hold_max: must be 0..1 s (got " +
+                                std::to_string(impulse_hold_max) + ")");
+  }
   if (!std::isfinite(imu.pitch_offset)) {
     throw std::invalid_argument("EstimatorConfig.imu.pitch_offset: must be finite (rad)");
   }
@@ -62,6 +66,7 @@ void StateEstimator::reset() {
   primed_ = false;
   last_ = ExoState{};
   skipped_ = 0.0;
+  held_ = 0.0;
 }
 
 void StateEstimator::step(const ExoMeasurement& m, double dt_given, ExoState& out) {
@@ -123,11 +128,14 @@ void StateEstimator::step(const ExoMeasurement& m, double dt_given, ExoState& ou
     Vec5 raw = d.M * qdd_raw + d.Cqd + d.g;
     raw.tail<4>() -= strain_.step(m.tau_strain, dt);
     out.tau_int = interaction_.step(raw, dt);
-  } else if (kalman_.any_impulse() && interaction_.primed()) {
+  } else if (kalman_.any_impulse() && interaction_.primed() &&
+             held_ + dt <= config_.impulse_hold_max) {
     // An impact (ground, end stop): its velocity step is not the wearer's torque.
+    held_ += dt;
     out.qdd = last_.qdd;
     out.tau_int = interaction_.step(interaction_.value(), dt);
   } else {
+    if (!kalman_.any_impulse()) held_ = 0.0;
     // The unactuated pitch: the wearer's torque on the backpack from the pitch row with the
     // gyro's acceleration, slowly filtered; then the pitch acceleration from the same row with
     // that torque and the encoders' joint accelerations.

@@ -14,7 +14,8 @@
 //   motion of constant acceleration and a fraction of a differentiated velocity's noise; the
 //   strain torque is used as sampled (the filter's estimate is of the same instant). An impact
 //   (a velocity step beyond the filter's gate, KinematicKalman) holds the interaction estimate
-//   for that tick: a ground or end-stop impulse is not the wearer's torque.
+//   for that tick: a ground or end-stop impulse is not the wearer's torque (for at most
+//   impulse_hold_max of consecutive impulse ticks).
 //   The unactuated pitch: differentiating the gyro (0.01 rad/s of noise) is the noisiest signal
 //   of all, and in stance WECC multiplies it by the stance hip's coupling to the pitch (~11
 //   kg m^2). Its acceleration follows from its own row of the dynamics instead,
@@ -79,6 +80,11 @@ struct EstimatorConfig {
   // noisy sensors: 2 Hz lags the trunk (hips 8.6 instead of 7.8 Nm RMS), 10 Hz passes more of
   // the gyro (3.5 instead of 2.5 Nm per tick of command change).
   double pitch_torque_cutoff_hz = 5.0;
+  // 0.02 s: the longest the interaction estimate is held through consecutive impulse ticks. An
+  // impact's velocity step takes one or two ticks; impulses that go on (a drive's velocity
+  // noisier than joint_noise says, or samples that keep coming late) would otherwise leave WECC
+  // on a frozen interaction torque: after the bound the estimate follows the measurements again.
+  double impulse_hold_max = 0.02;
   GaitConfig gait;
   ImuMounting imu;
   FlyingModel flying_model = FlyingModel::kHanging;
@@ -115,6 +121,7 @@ class StateEstimator {
   bool primed_ = false;
   ExoState last_;
   double skipped_ = 0.0;  // s of steps skipped for a missing value, added to the next one
+  double held_ = 0.0;     // s the interaction estimate has been held through impulses
 };
 
 }  // namespace exodyad::control

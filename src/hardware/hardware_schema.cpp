@@ -401,6 +401,10 @@ void x2(Reg<ExoConfig>& r) {
             "interaction_cutoff_hz", positive("Hz"), "low-pass of the interaction-torque estimate",
             [](C & c) -> auto& { return c.interaction_cutoff_hz; });
         s.number(
+            "impulse_hold_max", range("s", 0, 1),
+            "longest hold of the interaction estimate through consecutive impulse ticks",
+            [](C & c) -> auto& { return c.impulse_hold_max; });
+        s.number(
             "pitch_torque_cutoff_hz", positive("Hz"),
             "low-pass of the wearer's torque on the backpack (kalman)",
             [](C & c) -> auto& { return c.pitch_torque_cutoff_hz; });

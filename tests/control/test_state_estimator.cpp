@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "control/state_estimator.hpp"
 #include "plant.hpp"
@@ -222,6 +223,51 @@ TEST_F(StateEstimation, ALostSampleIsSpannedByTheNextStep) {
   // The true acceleration is zero; 1 rad/s^2 is well under what a wrongly timed step leaves even
   // after the filter's impact gate (a sizeable part of qd / dt).
   EXPECT_LT(worst_after, 1.0) << "worst |qdd| after the lost sample " << worst_after;
+}
+
+// A drive velocity far noisier than the estimator is told (5 rad/s instead of 0.02): nearly
+// every tick is an impulse. The interaction estimate may be held through an impact's ticks but
+// not longer than impulse_hold_max; after that it follows the measurements again (WECC must not
+// run on a frozen interaction torque). A held tick repeats the last acceleration exactly.
+TEST_F(StateEstimation, ImpulsesThatGoOnHoldTheEstimateOnlyForTheBound) {
+  // The longest run of held ticks with a given bound (a second of bound: no bound at all here).
+  const auto longest_hold = [&](double hold_max) {
+    testing::Plant plant(*model_, 5);
+    plant.noise_scale = 0.0;
+    plant.hanging = true;
+    plant.q = Vec5(0.05, 0.4, 0.5, -0.1, 0.3);
+    EstimatorConfig config;
+    config.impulse_hold_max = hold_max;
+    StateEstimator est(*model_, config);
+    std::mt19937_64 rng(7);
+    std::normal_distribution<double> velocity_noise(0.0, 5.0);
+    testing::UserGains user;
+    const Vec5 q_ref = plant.q;
+    ExoState s;
+    Vec5 previous_qdd = Vec5::Constant(std::nan(""));
+    int run = 0, longest = 0;
+    for (int k = 0; k < 2000; ++k) {
+      const double t = k * kDt;
+      const Vec4 command(20 * std::sin(3 * t), 10 * std::sin(5 * t + 1), 15 * std::cos(2 * t),
+                         8 * std::sin(7 * t));
+      plant.advance(command, q_ref, Vec5::Zero(), user, Vec5::Zero(), kDt);
+      ExoMeasurement m = plant.measure();
+      for (int j = 0; j < 4; ++j) m.qd_joint[j] += velocity_noise(rng);
+      est.step(m, kDt, s);
+      run = s.qdd == previous_qdd ? run + 1 : 0;
+      longest = std::max(longest, run);
+      previous_qdd = s.qdd;
+    }
+    return longest;
+  };
+  const double hold_max = EstimatorConfig{}.impulse_hold_max;
+  const int bound = static_cast<int>(hold_max / kDt + 1e-9);
+  const int bounded = longest_hold(hold_max), unbounded = longest_hold(1.0);
+  std::printf("longest hold: %d ticks with the %g s bound (%d ticks), %d with 1 s\n", bounded,
+              hold_max, bound, unbounded);
+  EXPECT_GE(bounded, 2);  // the impulses are there and are held
+  EXPECT_LE(bounded, bound);
+  EXPECT_GT(unbounded, 10 * bound);  // what the bound prevents
 }
 
 TEST_F(StateEstimation, RejectsBadConfigNamingTheField) {
