@@ -283,10 +283,60 @@ void bar_plots(Plotter& p, const std::vector<TrialMetrics>& trials) {
   }
 }
 
+std::string distribution_title(const char* what, const log::TimingDistribution& d) {
+  const auto us = [](double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.3g us", v);
+    return std::string(buf);
+  };
+  return std::string(what) + ": p50 " + us(d.p50_us) + ", p99 " + us(d.p99_us) + ", p99.9 " +
+         us(d.p999_us) + ", max " + us(d.max_us) + " (" + std::to_string(d.count) + " ticks)";
+}
+
+// The record's histograms as boxes over their bins (log-log); the bin below 1 us is drawn from
+// 0.5 us, the open bin from 100 ms up to 200 ms.
+void timing_plot(Plotter& p, const log::LoopTiming& t) {
+  using H = log::TimingHistogram;
+  std::ostringstream d;
+  d << "# bin from (us), bin to (us), ticks per bin: start lateness (NaN on the stepped clock), "
+       "tick time\n";
+  for (int b = 0; b < H::kBins; ++b) {
+    const double lo = b == 0 ? H::kFirstEdgeUs / 2 : H::lower_edge_us(b);
+    const double hi = b + 1 == H::kBins ? 2 * H::lower_edge_us(b) : H::upper_edge_us(b);
+    const auto count = [](std::uint64_t n) { return n > 0 ? num(static_cast<double>(n)) : "NaN"; };
+    d << num(lo) << ' ' << num(hi) << ' '
+      << (t.lateness ? count(t.lateness->counts[static_cast<std::size_t>(b)]) : "NaN") << ' '
+      << count(t.compute.counts[static_cast<std::size_t>(b)]) << '\n';
+  }
+  p.data("loop_timing.dat", d.str());
+  std::ostringstream b;
+  const std::string period = num(t.period_us);
+  b << "set multiplot layout " << (t.lateness ? 2 : 1) << ",1 title "
+    << gnuplot_quote("Loop timing (" + std::string(t.stepped ? "stepped clock" : "real time") +
+                     ", period " + period + " us; " + std::to_string(t.overruns) + " overruns, " +
+                     std::to_string(t.skipped_periods) + " skipped periods)")
+    << "\nset logscale xy\nset xrange [0.5:200000]\nset yrange [0.8:*]\nset grid\n"
+       "set xlabel 'us (bins of 1/25 decade; dashed: the period)'\nset ylabel 'ticks'\n"
+       "set style fill solid 0.6 border -1\n"
+    << "set arrow 1 from " << period << ", graph 0 to " << period
+    << ", graph 1 nohead dt 2 lc rgb 'black'\n";
+  const auto panel = [&](const char* what, const log::TimingDistribution& dist, int column,
+                         const char* color) {
+    b << "set title " << gnuplot_quote(distribution_title(what, dist)) << "\nplot 'data/"
+      << "loop_timing.dat' using (sqrt($1*$2)):" << column << ":1:2:(0.8):" << column
+      << " with boxxyerror lc rgb " << color << " notitle\n";
+  };
+  if (t.lateness) panel("tick start lateness", *t.lateness, 3, kColorA);
+  panel("tick time (start to snapshot)", t.compute, 4, kColorB);
+  b << "unset multiplot\n";
+  p.render("loop_timing", b.str(), 900, t.lateness ? 800 : 450);
+}
+
 }  // namespace
 
 PlotOutcome write_plots(const std::filesystem::path& report_dir,
-                        const std::vector<TrialMetrics>& trials, const std::string& gnuplot) {
+                        const std::vector<TrialMetrics>& trials, const log::LoopTiming* timing,
+                        const std::string& gnuplot) {
   Plotter p(report_dir, gnuplot);
   for (const TrialMetrics& t : trials) {
     const bool cycles =
@@ -299,6 +349,7 @@ PlotOutcome write_plots(const std::filesystem::path& report_dir,
     if (t.kind == TrialKind::Task) ankle_height_plot(p, t);
   }
   bar_plots(p, trials);
+  if (timing != nullptr) timing_plot(p, *timing);
   return std::move(p.outcome);
 }
 

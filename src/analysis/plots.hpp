@@ -7,6 +7,8 @@
 //   mean_abs_diff         bars of the mean absolute angle difference: stiffness conditions
 //                         (NC and zero-neutral couplings) left, neutral-angle conditions right
 //   synchrony             bars of the heel-strike lag B - A per trial
+//   loop_timing           histograms of the loop's tick start lateness (real time only) and
+//                         tick time, log-spaced bins, the period marked
 // Data files go to report/data/, gnuplot scripts to report/gnuplot/, gnuplot's output to
 // report/gnuplot.log.
 #include <filesystem>
@@ -14,6 +16,7 @@
 #include <vector>
 
 #include "analysis/metrics.hpp"
+#include "log/loop_timing.hpp"
 
 namespace exodyad::analysis {
 
@@ -22,8 +25,9 @@ struct PlotOutcome {
   std::vector<std::string> errors;           // one per plot that failed
 };
 
+// `timing`: the session's loop timing record (nullptr: none recorded, no figure).
 PlotOutcome write_plots(const std::filesystem::path& report_dir,
-                        const std::vector<TrialMetrics>& trials,
+                        const std::vector<TrialMetrics>& trials, const log::LoopTiming* timing,
                         const std::string& gnuplot = "gnuplot");
 
 }  // namespace exodyad::analysis

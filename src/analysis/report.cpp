@@ -119,7 +119,10 @@ Report make_report(const std::filesystem::path& session_dir, const ReportOptions
   }
   write_file(report.dir / "metrics.csv", metrics_csv(report));
   write_file(report.dir / "metrics.txt", metrics_text(report));
-  if (options.plots) report.plots = write_plots(report.dir, analysed, options.gnuplot);
+  report.timing = session.file.loop_timing;
+  if (options.plots)
+    report.plots = write_plots(report.dir, analysed, report.timing ? &*report.timing : nullptr,
+                               options.gnuplot);
   return report;
 }
 
@@ -172,6 +175,12 @@ std::string metrics_csv(const Report& report) {
 std::string metrics_text(const Report& report) {
   std::ostringstream s;
   for (const std::string& w : report.warnings) s << "warning: " << w << "\n";
+  if (const auto& t = report.timing) {
+    s << "\n" << log::timing_summary(*t) << "\n";
+    if (!t->stepped) s << "  " << t->real_time << "\n";
+  } else {
+    s << "\nloop timing: not recorded (a session that did not close, or of an older version)\n";
+  }
   for (const TrialOutcome& o : report.trials) {
     s << "\nTrial " << o.record.info.index << " '" << o.record.info.name << "' (" << o.record.file
       << ")\n";

@@ -2,7 +2,8 @@
 // `exodyad report SESSION_DIR`: reads the session folder, analyses every trial and writes
 // SESSION_DIR/report/ (replaced if it exists):
 //   metrics.csv   one line per number: trial,name,condition,metric,user,joint,leg,mean,sd,n,unit
-//   metrics.txt   the same as a readable table (what the command prints)
+//   metrics.txt   the loop's timing, then the metrics as a readable table (what the command
+//                 prints)
 //   *.png, *.svg  the figures (analysis/plots.hpp), unless plots are off
 // A damaged trial CSV is reported with its file and line and the other trials still report.
 #include <filesystem>
@@ -35,6 +36,7 @@ struct Report {
   std::vector<std::string> warnings;  // about the session as a whole
   std::vector<TrialOutcome> trials;
   PlotOutcome plots;
+  std::optional<log::LoopTiming> timing;  // session.json's loop_timing, if recorded
   // Every trial analysed from all its rows, and every plot made.
   bool complete() const;
 };

@@ -19,6 +19,7 @@
 #include "cli/session_watchdog.hpp"
 #include "display/display_server.hpp"
 #include "display/reference_trajectory.hpp"
+#include "log/loop_timing.hpp"
 #include "model/model.hpp"
 #include "script/text.hpp"
 
@@ -295,6 +296,7 @@ int run_run(int argc, char** argv) {
     const std::string why = host->stop_message();
     report("exodyad run: " + (why.empty() ? std::string("the operator aborted at a prompt") : why));
   }
+  if (const auto& timing = host->loop_timing()) std::cout << log::timing_summary(*timing) << "\n";
   std::cout << "session " << (status == kExitOk ? "complete" : "closed") << ": "
             << script::printable(host->session_dir().string()) << "\n";
   return status;

@@ -45,13 +45,16 @@ Time RealClock::next_cycle() {
     stats_.skipped += static_cast<std::uint64_t>(missed);
     ++stats_.overruns;
   }
+  Time started = t;
   if (t < next_) {
     source_->sleep_until(next_);
+    // The wake-up's delay is what the scheduler adds (the loop's timing record keeps it).
+    started = source_->now();
   } else if (t > next_) {
     ++stats_.late;
-    const Nanos lateness = std::chrono::duration_cast<Nanos>(t - next_);
-    if (lateness > stats_.max_lateness) stats_.max_lateness = lateness;
   }
+  stats_.lateness = started > next_ ? std::chrono::duration_cast<Nanos>(started - next_) : Nanos(0);
+  if (stats_.lateness > stats_.max_lateness) stats_.max_lateness = stats_.lateness;
   return next_;
 }
 

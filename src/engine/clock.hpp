@@ -27,7 +27,10 @@ struct ClockStats {
   std::uint64_t late = 0;      // ticks that started after their boundary (no sleep was needed)
   std::uint64_t overruns = 0;  // ticks after a stall of >= 1 whole period
   std::uint64_t skipped = 0;   // periods skipped in total (never run)
-  Nanos max_lateness{0};       // the largest delay of a tick's start after its boundary
+  // The last tick's start after its boundary: how late the clock woke from its sleep, or how
+  // late the tick began when no sleep was needed. Zero on the stepped clock.
+  Nanos lateness{0};
+  Nanos max_lateness{0};  // the largest of them
 };
 
 class EngineClock : public devices::StartupClock {

@@ -283,7 +283,8 @@ void Engine::start() {
 }
 
 void Engine::loop_main() {
-  print(make_thread_real_time(config_.realtime).message);
+  grant_ = make_thread_real_time(config_.realtime);
+  print(grant_.message);
   prefault_stack();
   if (!started_up()) {
     StartupResult r = do_start_up();
@@ -306,6 +307,24 @@ void Engine::loop_main() {
   for (std::uint64_t n = 0; n < limit && session_end_.active(); ++n) tick();
   for (int n = 0; n < 10; ++n) tick();
   running_.store(false, std::memory_order_release);
+}
+
+log::LoopTiming Engine::loop_timing() const {
+  if (running()) throw std::logic_error("engine: loop_timing while the loop thread runs");
+  const ClockStats& cs = clock_->stats();
+  log::LoopTiming t;
+  t.stepped = clock_->stepped();
+  t.period_us = static_cast<double>(clock_->period().count()) * 1e-3;
+  t.ticks = tick_time_.count();
+  t.overruns = cs.overruns;
+  t.skipped_periods = cs.skipped;
+  t.sched_fifo = grant_.fifo;
+  t.sched_priority = grant_.priority;
+  t.memory_locked = grant_.memory_locked;
+  t.real_time = t.stepped ? "real-time: not asked (stepped clock)" : grant_.message;
+  if (!t.stepped) t.lateness = log::TimingDistribution::of(lateness_);
+  t.compute = log::TimingDistribution::of(tick_time_);
+  return t;
 }
 
 void Engine::stop() {

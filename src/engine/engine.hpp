@@ -63,6 +63,7 @@
 #include "engine/command_handler.hpp"
 #include "engine/commands.hpp"
 #include "engine/dyad_config.hpp"
+#include "engine/realtime.hpp"
 #include "engine/rms_window.hpp"
 #include "engine/session_end.hpp"
 #include "engine/snapshot.hpp"
@@ -71,6 +72,7 @@
 #include "engine/tick_state.hpp"
 #include "engine/torque_states.hpp"
 #include "engine/trial_book.hpp"
+#include "log/loop_timing.hpp"
 #include "log/session_writer.hpp"
 #include "model/model.hpp"
 
@@ -225,6 +227,10 @@ class Engine {
 
   // ---- diagnostics ----
   const ClockStats& clock_stats() const { return clock_->stats(); }  // loop thread's view
+  // The loop's timing since start-up: every tick's start lateness (real time only) and duration
+  // in fixed-bin histograms, the clock's overruns and skipped periods, what the loop thread was
+  // granted. Not while the loop thread runs (std::logic_error): after stop(), or stepped.
+  log::LoopTiming loop_timing() const;
   const model::ExoModel& model(int exo) const { return *models_[exo]; }
 
  private:
@@ -296,6 +302,9 @@ class Engine {
   std::array<std::array<std::uint64_t, 2>, kExos> heel_strikes_{};  // [left, right], session
   can::Clock::time_point tick_wall_{};
   double sync_us_ = 0;
+  // The timing record: filled by the thread that runs the ticks, read once they have stopped.
+  log::TimingHistogram lateness_, tick_time_;
+  RealTimeGrant grant_;
 
   // Threads and flags.
   std::atomic<bool> started_up_{false};

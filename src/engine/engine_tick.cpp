@@ -50,6 +50,8 @@ void Engine::tick() {
 void Engine::begin_tick() {
   const Time t = clock_->next_cycle();
   tick_wall_ = can::Clock::now();
+  if (!clock_->stepped())
+    lateness_.add(std::chrono::duration<double, std::micro>(clock_->stats().lateness).count());
   s_.dt = std::chrono::duration<double>(t - last_tick_).count();
   last_tick_ = t;
   s_.start = t;
@@ -225,6 +227,7 @@ void Engine::publish() {
   s.events_pushed = log_->events_pushed();
   s.log_dropped = log_->dropped();
   s.tick_us = s_.tick >= 0 ? us_since(tick_wall_) : 0;
+  if (s_.tick >= 0) tick_time_.add(s.tick_us);  // not start-up's publication
   s.sync_us = s_.tick >= 0 ? sync_us_ : 0;
   for (int i = 0; i < kExos; ++i) {
     ExoSnapshot& x = s.exo[i];

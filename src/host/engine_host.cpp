@@ -222,6 +222,8 @@ bool EngineHost::finish() {
       (void)engine_->wait_idle(2.0);
       engine_->run_ticks(2);  // the last events reach the log
     }
+    loop_timing_ = engine_->loop_timing();
+    writer_->record_loop_timing(*loop_timing_);
   }
   if (display_) display_->stop();
   log_ok_ = writer_->close();
@@ -240,6 +242,7 @@ void EngineHost::abandon(const std::string& why) {
     // The loop thread is gone, so this thread may be the event ring's producer now.
     (void)writer_->push(
         log::make_event(log::EventKind::Info, engine_->now(), -1, 0, "session abandoned: " + why));
+    writer_->record_loop_timing(engine_->loop_timing());
   }
   if (display_) display_->stop();
   writer_->close();

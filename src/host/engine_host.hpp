@@ -124,6 +124,8 @@ class EngineHost final : public ProtocolHost {
   // The environment failure start() threw (HostError), "" if none: the run's exit status 1.
   const std::string& failure() const { return failure_; }
   std::string stop_message() const;  // "fault: heartbeat_lost (exo B)", "" if none
+  // The loop's timing as finish() recorded it in session.json; nullopt before.
+  const std::optional<log::LoopTiming>& loop_timing() const { return loop_timing_; }
 
   // An error of the protocol, written into events.csv (an Info event "error: ...").
   void log_error(const std::string& message);
@@ -206,6 +208,7 @@ class EngineHost final : public ProtocolHost {
   std::function<void(double)> wait_hook_;
   coupling::CouplingSettings coupling_target_;
   std::optional<SafetyLimits> protocol_limits_;
+  std::optional<log::LoopTiming> loop_timing_;
 };
 
 }  // namespace exodyad::script

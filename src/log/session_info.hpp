@@ -16,6 +16,8 @@
 #include <string_view>
 #include <vector>
 
+#include "log/loop_timing.hpp"
+
 namespace exodyad::log {
 
 // A session file that cannot be read: the message names the file and where ("file:line: why").
@@ -116,6 +118,9 @@ struct SessionFile {
   std::vector<IncludedFile> includes;  // in the order the run first loaded them
   std::vector<TrialRecord> trials;
   SessionEnd end;
+  // The loop's timing, recorded when the engine's loop has stopped (absent before, and in
+  // folders written before it was recorded).
+  std::optional<LoopTiming> loop_timing;
 };
 
 // File name of a trial's CSV: "trial_01_soft.csv" (name reduced to [A-Za-z0-9_-], max 40).

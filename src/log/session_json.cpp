@@ -66,6 +66,30 @@ json trial_json(const TrialRecord& t) {
           {"last_time", t.last_time}};
 }
 
+json distribution_json(const TimingDistribution& d) {
+  return {{"count", d.count},   {"p50", d.p50_us}, {"p99", d.p99_us},
+          {"p99_9", d.p999_us}, {"max", d.max_us}, {"counts", d.counts}};
+}
+
+json loop_timing_json(const LoopTiming& t) {
+  std::vector<double> lower;
+  for (int b = 0; b < TimingHistogram::kBins; ++b)
+    lower.push_back(TimingHistogram::lower_edge_us(b));
+  json j = {{"clock", t.stepped ? "stepped" : "real_time"},
+            {"period_us", t.period_us},
+            {"ticks", t.ticks},
+            {"overruns", t.overruns},
+            {"skipped_periods", t.skipped_periods},
+            {"sched_fifo", t.sched_fifo},
+            {"sched_priority", t.sched_priority},
+            {"memory_locked", t.memory_locked},
+            {"real_time", t.real_time},
+            {"bin_lower_us", lower},
+            {"compute_us", distribution_json(t.compute)}};
+  if (t.lateness) j["lateness_us"] = distribution_json(*t.lateness);
+  return j;
+}
+
 // Field access that names the path of the field at fault.
 class Reader {
  public:
@@ -168,6 +192,47 @@ class Reader {
     return r;
   }
 
+  std::uint64_t count(const json& v, const std::string& where) const {
+    const std::int64_t n = integer(v, where);
+    if (n < 0) fail(where, "must be >= 0");
+    return static_cast<std::uint64_t>(n);
+  }
+
+  TimingDistribution distribution(const json& d, const std::string& w) const {
+    TimingDistribution out;
+    out.count = count(field(d, w, "count"), w + ".count");
+    out.p50_us = number(field(d, w, "p50"), w + ".p50");
+    out.p99_us = number(field(d, w, "p99"), w + ".p99");
+    out.p999_us = number(field(d, w, "p99_9"), w + ".p99_9");
+    out.max_us = number(field(d, w, "max"), w + ".max");
+    const json& c = field(d, w, "counts");
+    if (!c.is_array() || c.size() != out.counts.size())
+      fail(w + ".counts", "expected an array of " + std::to_string(out.counts.size()) + " counts");
+    for (std::size_t b = 0; b < out.counts.size(); ++b)
+      out.counts[b] = count(c[b], w + ".counts[" + std::to_string(b) + "]");
+    return out;
+  }
+
+  LoopTiming loop_timing(const json& t) const {
+    const std::string w = "loop_timing";
+    LoopTiming out;
+    out.stepped = name(field(t, w, "clock"), w + ".clock",
+                       std::array<const char*, 2>{"real_time", "stepped"}) == 1;
+    out.period_us = number(field(t, w, "period_us"), w + ".period_us");
+    out.ticks = count(field(t, w, "ticks"), w + ".ticks");
+    out.overruns = count(field(t, w, "overruns"), w + ".overruns");
+    out.skipped_periods = count(field(t, w, "skipped_periods"), w + ".skipped_periods");
+    out.sched_fifo = boolean(field(t, w, "sched_fifo"), w + ".sched_fifo");
+    out.sched_priority =
+        static_cast<int>(integer(field(t, w, "sched_priority"), w + ".sched_priority"));
+    out.memory_locked = boolean(field(t, w, "memory_locked"), w + ".memory_locked");
+    out.real_time = string(field(t, w, "real_time"), w + ".real_time");
+    out.compute = distribution(field(t, w, "compute_us"), w + ".compute_us");
+    if (const json* l = optional(t, "lateness_us"))
+      out.lateness = distribution(*l, w + ".lateness_us");
+    return out;
+  }
+
  private:
   std::string source_;
 };
@@ -254,7 +319,7 @@ std::string to_json(const SessionFile& s) {
   for (std::size_t u = 0; u < i.users.size(); ++u)
     users.push_back(
         {{"exo", u == 0 ? "A" : "B"}, {"id", i.users[u].id}, {"profile", i.users[u].profile}});
-  const json doc = {
+  json doc = {
       {"format", kFormat},
       {"format_version", s.format_version},
       {"software_version", i.software_version},
@@ -277,6 +342,7 @@ std::string to_json(const SessionFile& s) {
         {"events_dropped", s.end.events_dropped},
         {"failure", s.end.failure}}},
   };
+  if (s.loop_timing) doc["loop_timing"] = loop_timing_json(*s.loop_timing);
   // JSON is UTF-8. The inputs recorded here are checked where they are read; what is left (a
   // failure message quoting a path, say) must not keep the session from being closed, so a byte
   // that is not UTF-8 becomes U+FFFD instead of an exception.
@@ -345,6 +411,7 @@ SessionFile parse_session_json(std::string_view text, const std::string& source)
         r.integer(r.field(*e, "end", "events_dropped"), "end.events_dropped"));
     s.end.failure = r.string(r.field(*e, "end", "failure"), "end.failure");
   }
+  if (const json* t = r.optional(doc, "loop_timing")) s.loop_timing = r.loop_timing(*t);
   return s;
 }
 

@@ -155,6 +155,12 @@ void SessionWriter::record_include(const std::string& path, const std::string& s
   json_dirty_ = true;
 }
 
+void SessionWriter::record_loop_timing(const LoopTiming& timing) {
+  std::lock_guard lock(mutex_);
+  session_.loop_timing = timing;
+  json_dirty_ = true;
+}
+
 std::string SessionWriter::failure_message() const {
   std::lock_guard lock(mutex_);
   return failure_;

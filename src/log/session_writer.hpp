@@ -90,6 +90,9 @@ class SessionWriter {
   // stored as U+FFFD (the hash stays the file's).
   void record_include(const std::string& path, const std::string& source);
 
+  // Not real-time. The loop's timing (once the loop has stopped), kept in session.json.
+  void record_loop_timing(const LoopTiming& timing);
+
   // Real-time loop only (single producer for each ring). False: ring full, item dropped, counted.
   bool push(const TickRow& row) noexcept { return rows_.push(row); }
   bool push(const Event& event) noexcept { return events_.push(event); }

@@ -303,6 +303,72 @@ TEST_F(ReportTest, MissingGnuplotIsAPlotErrorNotACrash) {
   EXPECT_FALSE(r.complete());
 }
 
+// A session.json with the loop's timing (as `exodyad run` leaves it): the report prints its line
+// and gnuplot draws its histograms; a stepped clock's record has the tick time panel only; a
+// folder without the record says so.
+log::LoopTiming timing_record(bool stepped) {
+  log::TimingHistogram late, tick;
+  for (int k = 0; k < 2000; ++k) {
+    late.add(20 + (k % 97) * (k % 7 == 0 ? 30 : 1));
+    tick.add(60 + (k % 53));
+  }
+  log::LoopTiming t;
+  t.stepped = stepped;
+  t.period_us = 3003.003;
+  t.ticks = 2000;
+  t.overruns = 1;
+  t.skipped_periods = 3;
+  t.sched_fifo = !stepped;
+  t.sched_priority = stepped ? 0 : 80;
+  t.memory_locked = !stepped;
+  t.real_time = stepped ? "real-time: not asked (stepped clock)"
+                        : "real-time: SCHED_FIFO 80 granted, memory locked";
+  if (!stepped) t.lateness = log::TimingDistribution::of(late);
+  t.compute = log::TimingDistribution::of(tick);
+  return t;
+}
+
+// `trials`: false keeps only the timing figure to draw.
+std::filesystem::path with_timing(const std::filesystem::path& dir, bool stepped,
+                                  bool trials = true) {
+  log::SessionFile s = log::read_session_json(dir / "session.json");
+  s.loop_timing = timing_record(stepped);
+  if (!trials) s.trials.clear();
+  spit(dir / "session.json", log::to_json(s));
+  return dir;
+}
+
+TEST_F(ReportTest, TheLoopTimingIsPrintedAndDrawnByGnuplot) {
+  ReportOptions o;
+  const Report r = make_report(with_timing(copy("timing"), false), o);
+  for (const std::string& e : r.plots.errors) ADD_FAILURE() << e;
+  EXPECT_TRUE(r.complete());
+  ASSERT_TRUE(r.timing);
+  const std::string txt = metrics_text(r);
+  EXPECT_NE(txt.find("\n" + log::timing_summary(*r.timing) + "\n"), std::string::npos) << txt;
+  EXPECT_NE(txt.find("real-time: SCHED_FIFO 80 granted, memory locked"), std::string::npos);
+  const PngInfo png = png_info(slurp(r.dir / "loop_timing.png"));
+  EXPECT_TRUE(png.valid) << "loop_timing.png is not a complete PNG";
+  EXPECT_GT(png.idat_bytes, 8000u) << "loop_timing.png looks empty";
+  const std::string svg = slurp(r.dir / "loop_timing.svg");
+  EXPECT_NE(svg.find("tick start lateness: p50 "), std::string::npos);
+  EXPECT_NE(svg.find("tick time (start to snapshot): p50 "), std::string::npos);
+  EXPECT_NE(svg.find("1 overruns, 3 skipped periods"), std::string::npos);
+  EXPECT_EQ(r.plots.files.size(), 26u) << "the trials' 24 files and the timing's 2";
+
+  const Report stepped = make_report(with_timing(copy("timing_stepped"), true, false), o);
+  for (const std::string& e : stepped.plots.errors) ADD_FAILURE() << e;
+  const std::string stepped_svg = slurp(stepped.dir / "loop_timing.svg");
+  EXPECT_EQ(stepped_svg.find("lateness:"), std::string::npos) << "no lateness panel";
+  EXPECT_NE(stepped_svg.find("tick time (start to snapshot)"), std::string::npos);
+  EXPECT_NE(metrics_text(stepped).find("no start lateness (simulated time)"), std::string::npos);
+
+  o.plots = false;
+  const Report none = make_report(copy("timing_none"), o);
+  EXPECT_FALSE(none.timing);
+  EXPECT_NE(metrics_text(none).find("loop timing: not recorded"), std::string::npos);
+}
+
 TEST(Gnuplot, QuoteEscapesQuotesAndBackslashesAndDropsControls) {
   EXPECT_EQ(gnuplot_quote("it's"), "\"it's\"");
   EXPECT_EQ(gnuplot_quote("a\nb\"c\\"), "\"ab\\\"c\\\\\"");

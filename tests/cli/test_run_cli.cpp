@@ -60,6 +60,12 @@ TEST(RunCli, ThePapersSessionMakesACompleteSessionFolder) {
   ASSERT_EQ(run.wait(), 0) << run.err();
   EXPECT_NE(run.out().find("session complete: " + session.string()), std::string::npos)
       << run.out();
+  // The loop's timing: one line just before, the record in session.json (stepped: no lateness).
+  const std::regex timing_line(
+      "\nloop timing: stepped clock, [0-9]+ ticks of 3 ms; no start lateness \\(simulated "
+      "time\\); tick time p50 [^;]+, p99 [^;]+, max [^;]+; 0 overruns, 0 skipped "
+      "periods\nsession complete: ");
+  EXPECT_TRUE(std::regex_search(run.out(), timing_line)) << run.out();
 
   // The conditions in the paper's order, each with its coupling (session.json) and its rows.
   struct Want {
@@ -78,6 +84,11 @@ TEST(RunCli, ThePapersSessionMakesACompleteSessionFolder) {
   EXPECT_TRUE(s.end.closed);
   EXPECT_EQ(s.end.rows_dropped, 0u);
   EXPECT_EQ(s.info.protocol_name, "icorr2023");
+  ASSERT_TRUE(s.loop_timing);
+  EXPECT_TRUE(s.loop_timing->stepped);
+  EXPECT_FALSE(s.loop_timing->lateness);
+  EXPECT_NE(run.out().find(std::to_string(s.loop_timing->ticks) + " ticks of 3 ms"),
+            std::string::npos);
   ASSERT_EQ(s.trials.size(), std::size(want));
   const std::vector<log::Event> ev = read_events(session);
   const auto starts = of_kind(ev, log::EventKind::TrialStart);
@@ -379,6 +390,16 @@ TEST(RunCli, CtrlCOfARealTimeRunRampsOutAndClosesTheSession) {
   const Interrupted r = interrupt_real_time_run(1);
   EXPECT_EQ(r.status, 130) << r.err;
   EXPECT_NE(r.out.find("session closed: "), std::string::npos) << r.out;
+  // The loop's timing, with the lateness, in the run's last lines and in session.json.
+  const std::regex timing_line(
+      "\nloop timing: real time, [0-9]+ ticks of 3 ms; start lateness p50 [^;]+, p99 [^;]+, "
+      "p99.9 [^;]+, max [^;]+; tick time p50 [^;]+, p99 [^;]+, max [^;]+; [0-9]+ overruns, "
+      "[0-9]+ skipped periods; SCHED_(FIFO [0-9]+|OTHER), memory (not )?locked\nsession "
+      "closed: ");
+  EXPECT_TRUE(std::regex_search(r.out, timing_line)) << r.out;
+  ASSERT_TRUE(r.session.loop_timing);
+  EXPECT_FALSE(r.session.loop_timing->stepped);
+  EXPECT_TRUE(r.session.loop_timing->lateness);
   EXPECT_TRUE(r.session.end.closed);
   ASSERT_EQ(r.session.trials.size(), 1u);  // 'never' did not begin
   EXPECT_TRUE(r.session.trials[0].ended);

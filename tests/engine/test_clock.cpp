@@ -2,6 +2,7 @@
 // missed periods are skipped and counted, never run back to back), with a scripted time source.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <vector>
 
 #include "engine/clock.hpp"
@@ -101,6 +102,40 @@ TEST(RealClock, StallOfExactlyOnePeriodSkipsOne) {
   EXPECT_EQ(f.clock.next_cycle(), at(milliseconds(9)));
   EXPECT_EQ(f.clock.stats().skipped, 1u);
   EXPECT_EQ(f.clock.stats().max_lateness, Nanos(0));
+}
+
+// The scheduler's delay: the clock wakes after its boundary. That delay is the tick's lateness,
+// not only the start of a tick that needed no sleep.
+class LateWaking final : public MonotonicSource {
+ public:
+  LateWaking(Time& t, Nanos& delay) : t_(t), delay_(delay) {}
+  Time now() const override { return t_; }
+  void sleep_until(Time t) override { t_ = std::max(t_, t + delay_); }
+
+ private:
+  Time& t_;
+  Nanos& delay_;
+};
+
+TEST(RealClock, TheLatenessOfATickIsItsWakeUpsDelayAfterTheBoundary) {
+  Time t{};
+  Nanos delay = microseconds(40);
+  RealClock clock{milliseconds(3), microseconds(2250), std::make_unique<LateWaking>(t, delay)};
+  EXPECT_EQ(clock.next_cycle(), at(milliseconds(3)));
+  EXPECT_EQ(clock.stats().lateness, microseconds(40));
+  delay = microseconds(700);
+  t += microseconds(100);
+  EXPECT_EQ(clock.next_cycle(), at(milliseconds(6)));
+  EXPECT_EQ(clock.stats().lateness, microseconds(700));
+  delay = Nanos(0);
+  t += microseconds(100);
+  EXPECT_EQ(clock.next_cycle(), at(milliseconds(9)));
+  EXPECT_EQ(clock.stats().lateness, Nanos(0));
+  EXPECT_EQ(clock.stats().max_lateness, microseconds(700));
+  EXPECT_EQ(clock.stats().late, 0u) << "every tick slept: none began late by itself";
+  t += microseconds(3500);  // work overran the 12 ms boundary by 0.5 ms: no sleep
+  EXPECT_EQ(clock.next_cycle(), at(milliseconds(12)));
+  EXPECT_EQ(clock.stats().lateness, microseconds(500));
 }
 
 }  // namespace

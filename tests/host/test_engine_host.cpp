@@ -377,5 +377,57 @@ TEST(EngineHost, IpoptRunsOnTheSteppedClockAndIsRefusedInRealTimeBeforeTheFolder
   EXPECT_EQ(stepped.result.status, RunStatus::Completed) << stepped.result.error;
 }
 
+// Every session's session.json holds the loop's timing, as the host recorded it at the end: on
+// the stepped clock the tick times without any lateness, in real time with it and with what the
+// loop thread was granted.
+void expect_recorded(const HostRun& r, bool stepped) {
+  const log::SessionFile s = log::read_session_json(r.session() / "session.json");
+  ASSERT_TRUE(s.loop_timing) << "no loop_timing in session.json";
+  ASSERT_TRUE(r.host->loop_timing());
+  const log::LoopTiming& t = *s.loop_timing;
+  EXPECT_EQ(t.stepped, stepped);
+  EXPECT_EQ(t.ticks, static_cast<std::uint64_t>(r.host->engine().snapshot().tick + 1));
+  EXPECT_GT(t.ticks, 0u);
+  EXPECT_EQ(t.compute.counts, r.host->loop_timing()->compute.counts);
+  std::vector<const log::TimingDistribution*> dists{&t.compute};
+  if (stepped) {
+    EXPECT_FALSE(t.lateness);
+  } else {
+    ASSERT_TRUE(t.lateness);
+    dists.push_back(&*t.lateness);
+  }
+  for (const log::TimingDistribution* d : dists) {
+    std::uint64_t sum = 0;
+    for (const std::uint64_t n : d->counts) sum += n;
+    EXPECT_EQ(sum, t.ticks);
+    EXPECT_EQ(d->count, t.ticks);
+    EXPECT_LE(d->p50_us, d->p99_us);
+    EXPECT_LE(d->p99_us, d->p999_us);
+    EXPECT_LE(d->p999_us, d->max_us);
+  }
+}
+
+TEST(EngineHost, SessionJsonHoldsTheLoopTimingOnTheSteppedClock) {
+  HostRun r;
+  r.run("protocol{ name = 'host_test' }\ntrial{ name = 'walk', duration = 0.5 }\n");
+  ASSERT_EQ(r.result.status, RunStatus::Completed) << r.result.error;
+  expect_recorded(r, /*stepped=*/true);
+}
+
+TEST(EngineHost, SessionJsonHoldsTheLoopTimingInRealTime) {
+  HostRun r(nullptr,
+            "return {\n  realtime = { priority = 0, lock_memory = false },\n"
+            "  supervisor = { max_overruns = 31 },\n"
+            "  A = { strain_zeroing_time = 0.05 }, B = { strain_zeroing_time = 0.05 },\n}\n",
+            engine::ClockKind::kRealTime);
+  r.run("protocol{ name = 'host_test' }\ntrial{ name = 'walk', duration = 0.3 }\n");
+  ASSERT_EQ(r.result.status, RunStatus::Completed) << r.result.error;
+  expect_recorded(r, /*stepped=*/false);
+  const log::SessionFile s = log::read_session_json(r.session() / "session.json");
+  EXPECT_FALSE(s.loop_timing->sched_fifo);
+  EXPECT_EQ(s.loop_timing->real_time.rfind("real-time: SCHED_OTHER", 0), 0u)
+      << s.loop_timing->real_time;
+}
+
 }  // namespace
 }  // namespace exodyad::script

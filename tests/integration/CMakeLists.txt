@@ -2,7 +2,7 @@
 exodyad_add_test(test_engine_integration
   SOURCES test_engine_startup.cpp test_engine_coupling.cpp test_engine_faults.cpp test_engine_determinism.cpp
           test_engine_trials.cpp
-          test_engine_realtime.cpp
+          test_engine_realtime.cpp test_loop_timing.cpp
   LIBS exodyad::backends
   LABELS integration threads)
 # Fault injection (exodyad-safety(7)): every fault against the simulated dyad, stepped clock.
