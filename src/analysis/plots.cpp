@@ -284,13 +284,10 @@ void bar_plots(Plotter& p, const std::vector<TrialMetrics>& trials) {
 }
 
 std::string distribution_title(const char* what, const log::TimingDistribution& d) {
-  const auto us = [](double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.3g us", v);
-    return std::string(buf);
-  };
-  return std::string(what) + ": p50 " + us(d.p50_us) + ", p99 " + us(d.p99_us) + ", p99.9 " +
-         us(d.p999_us) + ", max " + us(d.max_us) + " (" + std::to_string(d.count) + " ticks)";
+  using log::duration_text;
+  return std::string(what) + ": p50 " + duration_text(d.p50_us) + ", p99 " +
+         duration_text(d.p99_us) + ", p99.9 " + duration_text(d.p999_us) + ", max " +
+         duration_text(d.max_us) + " (" + std::to_string(d.count) + " ticks)";
 }
 
 // The record's histograms as boxes over their bins (log-log); the bin below 1 us is drawn from

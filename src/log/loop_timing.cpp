@@ -18,6 +18,8 @@ const std::array<double, H::kBins> kLowerEdges = [] {
   return e;
 }();
 
+}  // namespace
+
 std::string duration_text(double us) {
   char b[32];
   if (us < 1000)
@@ -26,8 +28,6 @@ std::string duration_text(double us) {
     std::snprintf(b, sizeof b, "%.3g ms", us / 1000);
   return b;
 }
-
-}  // namespace
 
 double TimingHistogram::lower_edge_us(int b) { return kLowerEdges[static_cast<std::size_t>(b)]; }
 

@@ -66,6 +66,9 @@ struct LoopTiming {
   TimingDistribution compute;  // from the tick's start to its snapshot, the PDO wait included
 };
 
+// A duration for people: "9.12 us", "123 us", "1.32 ms" (three significant digits).
+std::string duration_text(double us);
+
 // "loop timing: real time, 19980 ticks; lateness p50 9.1 us, p99 ..., max ...; tick p50 ...;
 // 0 overruns, 0 skipped periods; SCHED_FIFO 80, memory locked": what `exodyad run` prints last.
 std::string timing_summary(const LoopTiming& timing);
