@@ -8,5 +8,5 @@ target_link_libraries(exodyad PRIVATE exodyad_warnings)
 target_link_libraries(exodyad PRIVATE exodyad::can exodyad::analysis exodyad::script
                       exodyad::hardware exodyad::host exodyad::repl exodyad::backends)
 # exodyad sim and probe: the simulated dyad's CANopen nodes on named buses, an X2 probed on one.
-target_sources(exodyad PRIVATE cmd_sim.cpp cmd_probe.cpp)
+target_sources(exodyad PRIVATE cmd_sim.cpp cmd_probe.cpp cmd_calibrate.cpp)
 target_link_libraries(exodyad PRIVATE exodyad::sim exodyad::devices)

@@ -219,7 +219,8 @@ int run_probe(int argc, char** argv) {
   std::vector<devices::ProbeReport> reports;
   bool unreachable = false;
   try {
-    if (hw->simulated) bench = std::make_unique<SimulatedBench>(d, hw->simulator);
+    if (hw->simulated)
+      bench = std::make_unique<SimulatedBench>(script::described_dyad(*hw), hw->simulator);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "exodyad probe: simulated dyad: %s\n", e.what());
     return kExitFailure;

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <ctime>
 #include <iostream>
 #include <sstream>
 #include <string>
@@ -19,6 +20,7 @@
 #include "cli/session_watchdog.hpp"
 #include "display/display_server.hpp"
 #include "display/reference_trajectory.hpp"
+#include "hardware/calibration.hpp"
 #include "model/model.hpp"
 #include "script/text.hpp"
 
@@ -222,6 +224,14 @@ int run_run(int argc, char** argv) {
     }
   }
   if (interrupted_early()) return kExitInterrupted;
+  // Real exos run only with a calibration of theirs (exodyad calibrate), checked again against
+  // the nodes' serials at start-up.
+  if (!hw->simulated)
+    if (const std::string why = script::calibration_refusal(*hw, std::time(nullptr));
+        !why.empty()) {
+      std::fprintf(stderr, "exodyad run: %s\n", script::printable(why).c_str());
+      return kExitUncalibrated;
+    }
   bool feedback = false;
   for (const script::TrialSpec& t : dry.timeline.trials) feedback = feedback || t.feedback;
 

@@ -16,6 +16,8 @@ enum ExitStatus : int {
                            // (run: also a Lua error mid-trial, after the trial was ramped out)
   kExitFault = 4,          // run: stopped by the safety supervisor (a fault; events.csv says which)
   kExitDiffers = 5,        // probe: the nodes answered, and something differs from the description
+  kExitUncalibrated = 6,   // run on real exos: the calibration is missing or too old;
+                           // calibrate: a step's measurement refused (a stuck gauge)
   kExitInterrupted = 130,  // run: Ctrl-C or SIGTERM (128 + SIGINT): the coupling was ramped out
                            // and the session closed; a second Ctrl-C safe-stopped both exos
 };
@@ -30,12 +32,13 @@ struct Command {
 std::span<const Command> commands();
 
 // Subcommands (one cmd_*.cpp each).
-int run_bus(int argc, char** argv);     // cmd_bus.cpp
-int run_report(int argc, char** argv);  // cmd_report.cpp
-int run_sim(int argc, char** argv);     // cmd_sim.cpp
-int run_check(int argc, char** argv);   // cmd_check.cpp
-int run_run(int argc, char** argv);     // cmd_run.cpp
-int run_repl(int argc, char** argv);    // cmd_repl.cpp
-int run_probe(int argc, char** argv);   // cmd_probe.cpp
+int run_bus(int argc, char** argv);        // cmd_bus.cpp
+int run_report(int argc, char** argv);     // cmd_report.cpp
+int run_sim(int argc, char** argv);        // cmd_sim.cpp
+int run_check(int argc, char** argv);      // cmd_check.cpp
+int run_run(int argc, char** argv);        // cmd_run.cpp
+int run_repl(int argc, char** argv);       // cmd_repl.cpp
+int run_probe(int argc, char** argv);      // cmd_probe.cpp
+int run_calibrate(int argc, char** argv);  // cmd_calibrate.cpp
 
 }  // namespace exodyad::cli

@@ -14,8 +14,10 @@ namespace exodyad::cli {
 namespace {
 
 // Only implemented subcommands are listed.
-constexpr std::array<Command, 7> kCommands{{
+constexpr std::array<Command, 8> kCommands{{
     {"bus", "CAN bring-up: dump and send frames (candump/cansend syntax)", run_bus},
+    {"calibrate", "calibrate the exos' strain gauges, IMU and encoders into a calibration file",
+     run_calibrate},
     {"check", "check a protocol on a virtual clock and print its timeline", run_check},
     {"probe", "read-only commissioning scan of the exos' nodes against the description", run_probe},
     {"repl", "interactive Lua prompt on the running dyad: watch and change the coupling", run_repl},
@@ -32,7 +34,7 @@ void print_usage(std::FILE* out) {
                "Virtual physical coupling of two lower-limb exoskeletons.\n"
                "\n"
                "commands:\n");
-  for (const Command& c : kCommands) std::fprintf(out, "  %-8s %s\n", c.name, c.summary);
+  for (const Command& c : kCommands) std::fprintf(out, "  %-10s %s\n", c.name, c.summary);
   std::fprintf(out,
                "\n"
                "options:\n"

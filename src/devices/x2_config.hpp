@@ -11,7 +11,9 @@
 #include <array>
 #include <cstdint>
 #include <numbers>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "canopen/cia402.hpp"
 #include "canopen/types.hpp"
@@ -140,6 +142,13 @@ struct StartupTiming {
   std::uint16_t transition_timeout_ms = 100;  // each CiA 402 transition (Cia402Timeouts)
 };
 
+// A node's serial number (0x1018:04); nullopt: the node does not answer for it.
+struct NodeSerial {
+  NodeId node = 0;
+  std::optional<std::uint32_t> serial;
+  bool operator==(const NodeSerial&) const = default;
+};
+
 struct X2Config {
   std::string name = "X2";  // for messages ("A", "B", "lab X2 #2")
   // CAN interfaces (for whoever opens the buses; X2Device takes Bus objects). The paper's lab:
@@ -169,6 +178,20 @@ struct X2Config {
   // Strain-gauge zeroing at start-up: averaged over this long, unloaded (CORC: 2 s);
   // the engine converts it to cycles at its rate.
   double strain_zeroing_time = 2.0;  // s
+  // false: start-up keeps the offsets above (a calibration's, measured with the exo unloaded and
+  // hanging) instead of zeroing the gauges, which with people in the exos would be loaded.
+  bool strain_zeroing_at_start_up = true;
+  // Whether the strain-gauge nodes calibrate themselves on an SDO upload of 0x7050:FF (CORC
+  // issues it before averaging; the readings then stand still for about 1.5 s). Only `exodyad
+  // calibrate strain` issues it, and only when this says the nodes support it. Default false.
+  bool strain_internal_calibration = false;
+  // The posture the operator holds the exo in for `exodyad calibrate home`, rad per joint
+  // (default 0: standing straight, hips and knees extended).
+  std::array<double, kJoints> home_posture{};
+  // The serial numbers the calibration in use was made with, and its name for messages;
+  // start-up refuses a node whose serial differs (other devices). Empty: nothing expected.
+  std::vector<NodeSerial> calibrated_serials;
+  std::string calibration_name;
 
   // Foot sensors: force [sensor units] = (raw - offset) * scale; contact above the threshold
   // (CORC: 100 raw units).

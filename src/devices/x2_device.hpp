@@ -30,6 +30,7 @@
 //                             timeouts, bus state; events
 //   pop_event(e)              drain for the supervisor
 #include <array>
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -100,6 +101,15 @@ class X2Device {
   // Gauges whose samples were all identical during the last zeroing (possibly stuck; CORC
   // warns about the same).
   std::uint8_t zeroing_constant_mask() const { return zeroing_constant_; }
+  // Asks configure() to end with the strain-gauge nodes' internal calibration (when
+  // X2Config::strain_internal_calibration says they have one): an SDO upload of 0x7050:FF from
+  // every gauge, then `settle` of wall time in which their values stand still, before any
+  // heartbeat is supervised. For `exodyad calibrate strain`; call before configure().
+  void request_strain_node_calibration(std::chrono::milliseconds settle) {
+    strain_node_settle_ = settle;
+  }
+  // Every node's serial number as configure() read it (0x1018:04), in configuration order.
+  const std::vector<NodeSerial>& serials() const { return serials_; }
 
   // ---- tick path ----
   void sync(Time now);
@@ -145,6 +155,8 @@ class X2Device {
   StartupResult configure_sensors();
   StartupResult configure_imu();
   StartupResult boot_all();
+  StartupResult read_serials();
+  StartupResult calibrate_strain_nodes();
   StartupResult sdo_failure(NodeId node, const canopen::SdoResult& r) const;
   std::string prefix() const;
 
@@ -154,6 +166,8 @@ class X2Device {
   std::unique_ptr<canopen::Master> master_;
   std::array<std::unique_ptr<canopen::Cia402Drive>, kJoints> drives_;
   std::vector<NodeEntry> nodes_;  // every CANopen node of the exo, in configuration order
+  std::vector<NodeSerial> serials_;
+  std::optional<std::chrono::milliseconds> strain_node_settle_;
 
   // A drive's PDOs registered with the master, in its layout's order, and where each object
   // the tick reads or writes sits in them.

@@ -2,6 +2,7 @@
 // wall-clock bound; never called inside a tick.
 #include <chrono>
 #include <cstdio>
+#include <thread>
 
 #include "canopen/pdo_config.hpp"
 #include "devices/units.hpp"
@@ -50,6 +51,49 @@ StartupResult X2Device::boot_all() {
   for (std::size_t i = 0; i < missing.size(); ++i)
     msg += (i ? ", " : "") + describe_node(config_, missing[i]);
   return failure(msg + " on " + std::string(main_bus_.name()), missing);
+}
+
+StartupResult X2Device::read_serials() {
+  serials_.clear();
+  for (const NodeEntry& n : nodes_) {
+    std::uint32_t v = 0;
+    NodeSerial s{n.node, std::nullopt};
+    if (master_->sdo().read(n.node, 0x1018, 4, v).ok()) s.serial = v;
+    serials_.push_back(s);
+  }
+  if (config_.calibrated_serials.empty()) return {};
+  const auto text = [](const std::optional<std::uint32_t>& v) {
+    return v ? hex(*v, 8) : std::string("none (0x1018:04 not readable)");
+  };
+  for (const NodeSerial& now : serials_) {
+    const NodeSerial* then = nullptr;
+    for (const NodeSerial& c : config_.calibrated_serials)
+      if (c.node == now.node) then = &c;
+    if (then != nullptr && then->serial == now.serial) continue;
+    return failure(prefix() + describe_node(config_, now.node) + " has serial " + text(now.serial) +
+                       ", " + config_.calibration_name +
+                       (then ? " was made with " + text(then->serial) : " names no such node") +
+                       ": a calibration of other devices; redo exodyad calibrate (all)",
+                   {now.node});
+  }
+  return {};
+}
+
+StartupResult X2Device::calibrate_strain_nodes() {
+  if (!strain_node_settle_ || !config_.strain_internal_calibration) return {};
+  canopen::SdoClient& sdo = master_->sdo();
+  for (int j = 0; j < kJoints; ++j) {
+    std::uint8_t ignored[4];
+    const SdoResult r = sdo.upload(config_.strain_nodes[j], 0x7050, 0xFF, ignored);
+    if (!r.ok())
+      return failure(prefix() + "internal calibration of " +
+                         describe_node(config_, config_.strain_nodes[j]) + " (SDO upload of " +
+                         "0x7050:FF): " + r.message() +
+                         "; set strain_internal_calibration = false if the nodes lack it",
+                     {config_.strain_nodes[j]});
+  }
+  std::this_thread::sleep_for(*strain_node_settle_);
+  return {};
 }
 
 StartupResult X2Device::sdo_failure(NodeId node, const SdoResult& r) const {
@@ -101,9 +145,11 @@ StartupResult X2Device::configure_imu() {
 
 StartupResult X2Device::configure(canopen::Duration cycle_period) {
   if (StartupResult r = boot_all(); !r) return r;
+  if (StartupResult r = read_serials(); !r) return r;
   if (StartupResult r = configure_drives(cycle_period); !r) return r;
   if (StartupResult r = configure_sensors(); !r) return r;
-  return configure_imu();
+  if (StartupResult r = configure_imu(); !r) return r;
+  return calibrate_strain_nodes();
 }
 
 void X2Device::start(Time now) {

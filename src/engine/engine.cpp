@@ -131,12 +131,24 @@ StartupResult Engine::check_bus_load() {
 
 StartupResult Engine::zero_strain_gauges() {
   std::uint32_t most = 0;
+  bool zeroing[kExos] = {};
   for (int i = 0; i < kExos; ++i) {
+    const devices::X2Config& hw = config_.exo[i].hw;
+    if (!hw.strain_zeroing_at_start_up) {
+      std::ostringstream os;
+      os << "strain gauges of exo " << hw.name << ": not zeroed, offsets [raw] of "
+         << hw.calibration_name << ":";
+      for (const devices::StrainGaugeCalibration& g : hw.strain) os << ' ' << g.offset_raw;
+      print(os.str());
+      continue;
+    }
+    zeroing[i] = true;
     const auto cycles = static_cast<std::uint32_t>(
         std::max(1L, std::lround(config_.exo[i].hw.strain_zeroing_time * config_.rate_hz)));
     devices_[i]->start_strain_zeroing(cycles);
     most = std::max(most, cycles);
   }
+  if (most == 0) return {};
   const std::uint64_t limit = most + static_cast<std::uint64_t>(2 * config_.rate_hz);
   supervisor_.begin_tick();
   for (std::uint64_t n = 0; n < limit; ++n) {
@@ -164,11 +176,14 @@ StartupResult Engine::zero_strain_gauges() {
       supervisor_.clear();
       return failure(m);
     }
-    if (devices_[0]->zeroing_state() == devices::ZeroingState::Done &&
-        devices_[1]->zeroing_state() == devices::ZeroingState::Done) {
+    bool done = true;
+    for (int i = 0; i < kExos; ++i)
+      done = done && (!zeroing[i] || devices_[i]->zeroing_state() == devices::ZeroingState::Done);
+    if (done) {
       std::ostringstream os;
       os << "strain gauges zeroed (unloaded, averaged over " << most << " cycles):";
       for (int i = 0; i < kExos; ++i) {
+        if (!zeroing[i]) continue;
         os << "\n  exo " << config_.exo[i].hw.name << " offsets [raw]";
         for (double o : devices_[i]->strain_offsets()) os << ' ' << o;
         if (const std::uint8_t m = devices_[i]->zeroing_constant_mask(); m != 0)
@@ -197,9 +212,12 @@ StartupResult Engine::do_start_up() {
   print("buses: " + backend_->describe());
   if (options_.probe != nullptr) options_.probe->after_buses_up(*this);
 
-  for (int i = 0; i < kExos; ++i)
+  for (int i = 0; i < kExos; ++i) {
     devices_[i] =
         std::make_unique<devices::X2Device>(config_.exo[i].hw, backend_->main(i), backend_->imu(i));
+    if (options_.strain_node_settle)
+      devices_[i]->request_strain_node_calibration(*options_.strain_node_settle);
+  }
   devices::X2Device* both[] = {devices_[0].get(), devices_[1].get()};
   if (StartupResult r = devices::X2Device::start_up(both, *clock_); !r) return r;
   last_tick_ = clock_->now();

@@ -43,6 +43,7 @@
 //   engine->end_trial();  engine->wait_idle(10);            // ramped out, TrialEnd written
 #include <array>
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <future>
 #include <iosfwd>
@@ -110,6 +111,10 @@ struct EngineOptions {
   // Must be below the writer's row capacity (8192 by default).
   std::size_t stepped_log_backlog = 2048;
   TickProbe* probe = nullptr;
+  // `exodyad calibrate strain`: the strain-gauge nodes' internal calibration at the end of their
+  // configuration, then this long for their values to settle (X2Device::
+  // request_strain_node_calibration); nullopt: none.
+  std::optional<std::chrono::milliseconds> strain_node_settle;
 };
 
 enum class CommandStatus : std::uint8_t {
@@ -223,6 +228,9 @@ class Engine {
   Snapshot snapshot() const { return snapshot_.load(); }
   std::uint64_t heel_strikes_of_a() const { return snapshot().exo[0].heel_strikes[0]; }
 
+  // The devices as start-up left them (serials, zeroed offsets, stuck gauges), nullptr before
+  // start-up; their start-up results are not written again after start_up() returned.
+  const devices::X2Device* device(int exo) const { return devices_[exo].get(); }
   // ---- diagnostics ----
   const ClockStats& clock_stats() const { return clock_->stats(); }  // loop thread's view
   const model::ExoModel& model(int exo) const { return *models_[exo]; }

@@ -15,6 +15,7 @@
 #include "backends/socketcan_backend.hpp"
 #include "devices/bus_frames.hpp"
 #include "display/reference_trajectory.hpp"
+#include "hardware/calibration.hpp"
 #include "hardware/hardware_registrar.hpp"
 #include "hardware/user_profiles.hpp"
 #include "model/model.hpp"
@@ -414,7 +415,7 @@ std::unique_ptr<engine::BusBackend> make_backend(const HardwareDescription& hw,
                                                  backends::SimulatedBackend** simulated) {
   if (simulated != nullptr) *simulated = nullptr;
   if (!hw.simulated) return backends::make_socketcan_backend(hw.dyad);
-  auto b = backends::make_simulated_backend(hw.dyad, hw.simulator);
+  auto b = backends::make_simulated_backend(described_dyad(hw), hw.simulator);
   if (simulated != nullptr) *simulated = b.get();
   return b;
 }
@@ -422,10 +423,17 @@ std::unique_ptr<engine::BusBackend> make_backend(const HardwareDescription& hw,
 HardwareDescription simulated_variant(const HardwareDescription& hw) {
   HardwareDescription s = hw;
   s.simulated = true;
-  for (engine::ExoConfig& e : s.dyad.exo) {
-    e.hw.can_interface = std::string(backends::kSimulatedInterface);
-    e.hw.imu_interface = std::string(backends::kSimulatedInterface);
-  }
+  // The simulated devices are not the ones a calibration was made with: their serials are not
+  // expected, its values are kept.
+  const auto on_simulator = [](engine::DyadConfig& d) {
+    for (engine::ExoConfig& e : d.exo) {
+      e.hw.can_interface = std::string(backends::kSimulatedInterface);
+      e.hw.imu_interface = std::string(backends::kSimulatedInterface);
+      e.hw.calibrated_serials.clear();
+    }
+  };
+  on_simulator(s.dyad);
+  if (s.as_described) on_simulator(*s.as_described);
   return s;
 }
 
@@ -568,6 +576,11 @@ HardwareDescription load_hardware(const fs::path& file, const SandboxOptions& op
   }
   check_models(hw, at);
   check_reference(hw.feedback_reference, at);
+  if (std::optional<Calibration> c = load_calibration(calibration_path(file), hw, options)) {
+    hw.as_described = hw.dyad;
+    apply_calibration(*c, hw.dyad);
+    hw.calibration = std::make_shared<const Calibration>(std::move(*c));
+  }
   return hw;
 }
 

@@ -17,6 +17,7 @@
 #include <array>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -45,7 +46,19 @@ struct HardwareDescription {
   std::filesystem::path feedback_reference;
   // The simulated users' files as given (display paths), "" for a built-in profile.
   std::array<std::string, engine::kExos> user_files;
+  // run on real exos refuses a calibration step older than this (s; the key in hours).
+  double calibration_max_age = 24 * 3600.0;
+  // The calibration file beside the description (calibration.hpp), when there is one: `dyad`
+  // holds its values, `as_described` the dyad before they were applied, which is what the
+  // simulated devices are (their true offsets are the description's plus the simulator's).
+  std::shared_ptr<const struct Calibration> calibration;
+  std::optional<engine::DyadConfig> as_described;
 };
+
+// The dyad as the description writes it, without the calibration: the simulated devices'.
+inline const engine::DyadConfig& described_dyad(const HardwareDescription& hw) {
+  return hw.as_described ? *hw.as_described : hw.dyad;
+}
 
 // The backend the description names, built from it (the simulated dyad or SocketCAN); throws as
 // its factory (std::invalid_argument). simulated: where the simulated backend is returned too
@@ -87,7 +100,8 @@ SafetyLimits safety_limits_of(const engine::DyadConfig& dyad);
 void apply_limits(const SafetyLimits& limits, engine::DyadConfig& dyad);
 
 // The same description on the built-in simulated dyad (exodyad check's simulated run of a lab
-// description): every interface "simulated", simulated = true, the rest unchanged.
+// description): every interface "simulated", simulated = true, no calibrated serials expected,
+// the rest unchanged.
 HardwareDescription simulated_variant(const HardwareDescription& hw);
 
 // Every key's value in the file's unit as text (%.17g for numbers): two descriptions whose

@@ -249,6 +249,14 @@ void x2(Reg<ExoConfig>& r) {
   r.number(
       "strain_zeroing_time", positive("s"), "strain gauges averaged unloaded at start-up",
       [](E & e) -> auto& { return e.hw.strain_zeroing_time; });
+  r.per(
+      "home_posture", kJoints, range("deg", -40, 120, kDeg),
+      "the posture held for calibrate home (encoder offsets)",
+      [](E & e) -> auto& { return e.hw.home_posture; });
+  r.boolean(
+      "strain_internal_calibration",
+      "the gauges' nodes calibrate themselves on an SDO upload of 0x7050:FF (calibrate strain)",
+      [](E & e) -> auto& { return e.hw.strain_internal_calibration; });
 
   r.table<devices::SensorPdo>(
       "foot_pdo", "the foot sensors' TPDO", [](E & e) -> auto& { return e.hw.foot_pdo; },
@@ -643,7 +651,23 @@ void plant(Reg<sim::SimulatedExoConfig>& r, int exo) {
         s.number(
             "imu_pitch_offset", any("rad"), "IMU mounting offset of the pitch",
             [](S & x) -> auto& { return x.imu_pitch_offset; });
+        s.per(
+            "strain_offset", kJoints, any("Nm"),
+            "each gauge's offset error beyond the drawn one (exodyad calibrate finds it)",
+            [](S & x) -> auto& { return x.strain_offset; });
+        s.per(
+            "encoder_offset", kJoints, integer("counts", -1e9, 1e9),
+            "each drive's counts at anatomical zero beyond offset_counts (calibrate finds it)",
+            [](S & x) -> auto& { return x.encoder_offset; });
+        s.per(
+            "strain_stuck", kJoints, integer("", 0, 1),
+            "1: the gauge repeats one reading from power-on (a stuck gauge)",
+            [](S & x) -> auto& { return x.strain_stuck; });
       });
+  r.number(
+      "serial_base", integer("", 0, 4294967040.0),
+      "the nodes' serial numbers (0x1018:04) are this plus the node id",
+      [](P & p) -> auto& { return p.serial_base; });
 }
 
 // The user's profile as text (the plant's `user` probe: the profile, not the file name).
@@ -718,6 +742,10 @@ Registry build() {
       "recorded ankle path the visual feedback scales (hw/reference/README.md)",
       [](HW& h, const std::string& v) { h.feedback_reference = v; },
       [](const HW& h) { return h.feedback_reference.string(); });
+  r.number(
+      "calibration_max_age", positive("h", 3600),
+      "run on real exos refuses a calibration step older than this (exodyad calibrate)",
+      [](HW & h) -> auto& { return h.calibration_max_age; });
   r.schema.custom(
       "overrides", "table", "none",
       "real-exo safety bounds this description exceeds on purpose: each key path with the "

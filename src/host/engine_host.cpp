@@ -82,8 +82,8 @@ log::SessionConfig session_config(const HardwareDescription& hw, log::SessionCon
   return c;
 }
 
-// One lock per interface of a real dyad, before anything else exists: a second master is refused
-// before it creates a session folder or opens a socket.
+}  // namespace
+
 std::vector<std::unique_ptr<log::LockFile>> lock_buses(const HardwareDescription& hw) {
   std::vector<std::unique_ptr<log::LockFile>> locks;
   if (hw.simulated) return locks;
@@ -107,8 +107,6 @@ std::vector<std::unique_ptr<log::LockFile>> lock_buses(const HardwareDescription
   }
   return locks;
 }
-
-}  // namespace
 
 std::filesystem::path bus_lock_path(std::string_view interface) {
   // Kernel interface names may hold characters a file name should not: escape all but the

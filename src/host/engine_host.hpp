@@ -61,6 +61,11 @@ class HostError : public std::runtime_error {
 // `exodyad sim`, takes none).
 std::filesystem::path bus_lock_path(std::string_view interface);
 
+// One lock per interface of a real dyad (none for the simulated one), taken before anything
+// else exists: a second master is refused before it creates a session folder or opens a
+// socket. Throws HostError naming the interface and the process that holds it.
+std::vector<std::unique_ptr<log::LockFile>> lock_buses(const HardwareDescription& hw);
+
 struct EngineHostOptions {
   engine::ClockKind clock = engine::ClockKind::kStepped;
   // The session folder (out_dir or sessions_root) and its description; the host fills in the

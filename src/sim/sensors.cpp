@@ -29,6 +29,9 @@ void SensorConfig::validate() const {
   require(strain_noise >= 0, "strain_noise", "must be >= 0");
   require(strain_offset_spread >= 0, "strain_offset_spread", "must be >= 0");
   require(strain_limit > 0, "strain_limit", "must be > 0");
+  require(strain_offset.allFinite(), "strain_offset", "must be finite");
+  require(encoder_offset.allFinite() && (encoder_offset.array().abs() < 1e9).all(),
+          "encoder_offset", "must be finite and within +-1e9 counts");
   require(foot_raw_per_newton > 0, "foot_raw_per_newton", "must be > 0");
   require(foot_noise >= 0, "foot_noise", "must be >= 0");
   require(imu_pitch_noise >= 0, "imu_pitch_noise", "must be >= 0");
@@ -40,7 +43,9 @@ SensorModel::SensorModel(const SensorConfig& config, std::uint64_t seed)
     : config_(config), rng_(seed) {
   config_.validate();
   for (int j = 0; j < 4; ++j) {
-    strain_offset_[j] = rng_.uniform(-config_.strain_offset_spread, config_.strain_offset_spread);
+    strain_offset_[j] = rng_.uniform(-config_.strain_offset_spread, config_.strain_offset_spread) +
+                        config_.strain_offset[j];
+    if (config_.strain_stuck[j] != 0) gauge_fault_[j] = GaugeFault::Stuck;
   }
 }
 

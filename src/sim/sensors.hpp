@@ -39,6 +39,13 @@ struct SensorConfig {
   double strain_noise = 0.5;                                   // Nm, std (uncertain)
   double strain_offset_spread = 5.0;                           // Nm (uncertain)
   double strain_limit = 150.0;  // Nm, the gauge amplifier's range (uncertain)
+  // Known parts of the devices' calibration, what `exodyad calibrate` must recover: each gauge's
+  // offset error (Nm at the joint, added to the drawn one), each drive's counts at anatomical
+  // zero beyond the description's offset_counts, and gauges stuck from power-on (nonzero: the
+  // gauge repeats one reading).
+  Vec4 strain_offset = Vec4::Zero();   // Nm
+  Vec4 encoder_offset = Vec4::Zero();  // counts
+  Vec4 strain_stuck = Vec4::Zero();
   // Foot sensors: raw units per newton of vertical load, so that CORC's contact threshold of
   // 100 raw units is about 100 N (uncertain), plus noise; never negative.
   double foot_raw_per_newton = 1.0;

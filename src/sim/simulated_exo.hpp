@@ -81,6 +81,9 @@ struct SimulatedExoConfig {
   bool walking = true;         // false: the user stands until walker().set_walking(true)
   bool user_active = true;     // false: a limp user (no muscle or balance torque; for tests)
   SensorConfig sensors;
+  // The nodes' serial numbers (0x1018:04) are this plus the node id: another value is another
+  // set of devices (a calibration made with other devices).
+  std::uint32_t serial_base = 0;
   std::uint64_t seed = 1;
 
   void validate() const;  // throws std::invalid_argument naming the field

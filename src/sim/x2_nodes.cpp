@@ -30,7 +30,8 @@ constexpr std::uint32_t kDeviceTypeIo = 0x00000191;
 
 std::unique_ptr<SlaveNode> make_sensor(NodeId id, std::uint32_t type, std::string name,
                                        std::uint16_t index, bool handle, std::uint8_t count,
-                                       canopen::PdoConfig tpdo, const X2Firmware& fw) {
+                                       canopen::PdoConfig tpdo, const X2Firmware& fw,
+                                       std::uint32_t serial_base) {
   auto od = std::make_unique<canopen::ObjectDictionary>();
   od->add<std::uint8_t>(index, 0, canopen::Access::Const, count, "highest sub-index supported");
   for (std::uint8_t s = 1; s <= count; ++s) {
@@ -44,7 +45,7 @@ std::unique_ptr<SlaveNode> make_sensor(NodeId id, std::uint32_t type, std::strin
   c.node_id = id;
   c.device_type = type;
   c.device_name = std::move(name);
-  c.serial = id;
+  c.serial = serial_base + id;
   auto node = std::make_unique<SlaveNode>(c, std::move(od));
   // What the node sends without configuration, on its own once operational (CORC receives it
   // as it comes); the master may reconfigure it.
@@ -168,7 +169,7 @@ X2Nodes::X2Nodes(const dev::X2Config& hw, SimulatedExo& exo, const canopen::Time
     c.node_id = hw_.drive_nodes[j];
     c.device_type = kDeviceTypeDrive;
     c.device_name = std::string("X2 drive, ") + model::joint_text(j) + " (simulated)";
-    c.serial = c.node_id;
+    c.serial = exo.config().serial_base + c.node_id;
     c.cia402 = true;
     c.pdo_changes_in_operational = fw.pdo_changes_in_operational;
     // A drive's fault reaction takes a few milliseconds (two control periods here), so the
@@ -186,20 +187,22 @@ X2Nodes::X2Nodes(const dev::X2Config& hw, SimulatedExo& exo, const canopen::Time
   }
   for (int j = 0; j < dev::kJoints; ++j) {
     const NodeId id = hw_.strain_nodes[j];
-    nodes_.push_back(make_sensor(
-        id, kDeviceTypeSensor, std::string("X2 strain gauge, ") + model::joint_text(j),
-        hw_.strain_pdo.value_index, false, 2, dev::sensor_tpdo(id, hw_.strain_pdo), fw));
+    nodes_.push_back(
+        make_sensor(id, kDeviceTypeSensor, std::string("X2 strain gauge, ") + model::joint_text(j),
+                    hw_.strain_pdo.value_index, false, 2, dev::sensor_tpdo(id, hw_.strain_pdo), fw,
+                    exo.config().serial_base));
   }
   for (int f = 0; f < dev::kFeet; ++f) {
     const NodeId id = hw_.foot_nodes[f];
-    nodes_.push_back(
-        make_sensor(id, kDeviceTypeSensor, std::string("X2 foot sensor, ") + dev::foot_name(f),
-                    hw_.foot_pdo.value_index, false, 2, dev::sensor_tpdo(id, hw_.foot_pdo), fw));
+    nodes_.push_back(make_sensor(id, kDeviceTypeSensor,
+                                 std::string("X2 foot sensor, ") + dev::foot_name(f),
+                                 hw_.foot_pdo.value_index, false, 2,
+                                 dev::sensor_tpdo(id, hw_.foot_pdo), fw, exo.config().serial_base));
   }
   if (hw_.handle.present)
     nodes_.push_back(make_sensor(hw_.handle.node, kDeviceTypeIo, "X2 handle",
                                  hw_.handle.value_index, true, dev::kButtons,
-                                 dev::handle_tpdo(hw_.handle), fw));
+                                 dev::handle_tpdo(hw_.handle), fw, exo.config().serial_base));
   for (auto& n : nodes_) {
     gates_.push_back(std::make_unique<Gate>(*this, n->node_id()));
     n->set_tx_gate(gates_.back().get());
@@ -310,8 +313,10 @@ void X2Nodes::write_objects() {
   for (int j = 0; j < dev::kJoints; ++j) {
     SlaveNode& n = *nodes_[j];
     const dev::DriveMapping& m = hw_.drives[j];
+    // The drive's own zero is the description's plus the plant's encoder offset.
+    const auto encoder_offset = static_cast<std::int32_t>(exo_.config().sensors.encoder_offset[j]);
     n.set_value<std::int32_t>(cia402::kPositionActual, 0,
-                              dev::rad_to_counts(s.joint_position[j], m));
+                              dev::rad_to_counts(s.joint_position[j], m) + encoder_offset);
     n.set_value<std::int32_t>(cia402::kVelocityActual, 0,
                               dev::rad_s_to_velocity_units(s.joint_velocity[j], m));
     n.set_value<std::int16_t>(cia402::kTorqueActual, 0,

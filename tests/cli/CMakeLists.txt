@@ -23,3 +23,7 @@ exodyad_add_test(test_cli_run SOURCES test_run_cli.cpp test_run_cli_session.cpp
   LIBS exodyad::host
   LABELS integration threads)
 add_dependencies(test_cli_run exodyad)
+
+# `exodyad calibrate` and run's refusal of real exos without a calibration, the built binary.
+exodyad_add_test(test_cli_calibrate SOURCES test_calibrate_cli.cpp LABELS integration)
+add_dependencies(test_cli_calibrate exodyad)

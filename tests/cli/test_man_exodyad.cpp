@@ -274,7 +274,7 @@ TEST(ManExodyad, DetectsExitStatusDrift) {
   EXPECT_EQ(enum_statuses("enum E { kExitOk = 0, kExitA = 7,  // x\n kExitB = 130,\n};"),
             (std::set<int>{0, 7, 130}));
   std::string text = page_text();
-  text.insert(text.find(".It 130"), ".It 6\nnot a status\n");  // a status no command has
+  text.insert(text.find(".It 130"), ".It 7\nnot a status\n");  // a status no command has
   EXPECT_NE(parse_page(text).exit_statuses,
             enum_statuses(read_text(EXODYAD_SOURCE_DIR "/src/cli/command.hpp")));
 }

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "cli/run_child.hpp"
+#include "hardware/calibration.hpp"
 #include "host/engine_host.hpp"
 #include "host/session_test_support.hpp"
 #include "log/csv.hpp"
@@ -95,6 +96,16 @@ TEST(RunCliShared, ABusAnotherProcessIsTheMasterOfIsRefusedBeforeAnythingExists)
   text.replace(text.find("\"vcan0\""), 7, "'" + bus + "'");
   text.replace(text.find("\"vcan1\""), 7, "'x" + bus + "'");
   const fs::path hw = dir.write("real.lua", text);
+  // A calibration of these exos made now: run refuses real exos without one.
+  script::Calibration c;
+  const std::time_t now = std::time(nullptr);
+  for (script::ExoCalibration& e : c.exo) {
+    e.strain_offset_raw = {1500, 1500, 1500, 1500};
+    e.pitch_offset = 0;
+    e.offset_counts = std::array<std::int32_t, 4>{};
+    e.made = {now, now, now};
+  }
+  script::write_calibration(c, script::load_hardware(hw).dyad, script::calibration_path(hw));
   // This test process stands for the other master.
   log::LockFile::Attempt held = log::LockFile::try_acquire(bus_lock_path(bus));
   ASSERT_TRUE(held.lock) << held.error;
