@@ -225,7 +225,8 @@ CalibrateOutcome Session::run(const std::filesystem::path& description) {
     return declined("strain");
 
   engine::EngineOptions eo;
-  eo.clock = hw_.simulated ? engine::ClockKind::kStepped : engine::ClockKind::kRealTime;
+  eo.clock =
+      hw_.simulated && !o_.real_time ? engine::ClockKind::kStepped : engine::ClockKind::kRealTime;
   eo.out = &out_;
   if (strain_step) eo.strain_node_settle = kStrainNodeSettle;
   std::vector<std::unique_ptr<log::LockFile>> locks;

@@ -32,6 +32,8 @@ struct CalibrateOptions {
   int input_fd = 0;                    // the operator's answers
   double window = 2.0;                 // s over which the IMU and the encoders are averaged
   std::time_t now = 0;                 // the steps' date; 0: the wall clock's
+  // The simulated dyad in real time, as real exos always run (default: on the stepped clock).
+  bool real_time = false;
 };
 
 struct CalibrateOutcome {

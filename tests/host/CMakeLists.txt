@@ -3,4 +3,4 @@
 exodyad_add_test(test_host SOURCES test_engine_host.cpp LIBS exodyad::host LABELS unit threads)
 # exodyad calibrate's steps against the simulated dyad on the stepped clock, the calibration file
 # and what run refuses.
-exodyad_add_test(test_calibrator SOURCES test_calibrator.cpp LIBS exodyad::host LABELS unit)
+exodyad_add_test(test_calibrator SOURCES test_calibrator.cpp LIBS exodyad::host LABELS unit threads)

@@ -125,6 +125,27 @@ TEST_F(Calibrate, ImuAndHomeRecoverThePitchAndEncoderOffsets) {
   EXPECT_FALSE(c.exo[0].strain_offset_raw);
 }
 
+// The engine's loop thread ticks on its own while the steps sample its snapshots, as with
+// real exos.
+TEST_F(Calibrate, InRealTimeImuAndHomeRecoverTheOffsetsToo) {
+  const fs::path file = write("lab.lua", description(""));
+  const HardwareDescription hw = exodyad::script::load_hardware(file);
+  CalibrateOptions o;
+  o.steps = {CalibrationStep::Imu, CalibrationStep::Home};
+  o.yes = true;
+  o.out = &out_;
+  o.window = 1.0;
+  o.real_time = true;
+  const CalibrateOutcome r = exodyad::script::calibrate(hw, file, o);
+  ASSERT_EQ(r.status, CalibrateOutcome::Status::kWritten) << r.message << out_.str();
+  const Calibration c = read(file);
+  ASSERT_TRUE(c.exo[0].pitch_offset && c.exo[0].offset_counts);
+  EXPECT_NEAR(*c.exo[0].pitch_offset, kPitch, 0.5 * kDeg);
+  const double counts_per_deg = exodyad::devices::DriveMapping{}.counts_per_rad() * kDeg;
+  for (int j = 0; j < 4; ++j)
+    EXPECT_NEAR((*c.exo[0].offset_counts)[j], kEncoder[j], 1.0 * counts_per_deg) << "joint " << j;
+}
+
 TEST_F(Calibrate, TheFileHoldsTheSerialsAndLoadHardwareAppliesIt) {
   const fs::path hw = write("lab.lua", description(""));
   ASSERT_EQ(
