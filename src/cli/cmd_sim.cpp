@@ -5,8 +5,10 @@
 //               [--abort-connection-option N] [--abort-connection-fixed]
 // Prints one "ready" line on stdout once the nodes are on the bus and a line for every change
 // of a drive's CiA 402 state (so that a test sees the drives fault by themselves when the engine
-// dies), then runs until SIGINT or SIGTERM (or --duration) and exits 0.
+// dies), then runs until SIGINT or SIGTERM (or --duration) and exits 0. Lines on stdin press
+// and release the handles' buttons ("press A red"): the operator of a button test.
 #include <getopt.h>
+#include <poll.h>
 #include <unistd.h>
 
 #include <array>
@@ -52,6 +54,12 @@ constexpr const char* kSimUsage =
     "Prints 'exodyad sim: ready ...' on stdout when the nodes have booted, then a line\n"
     "'exodyad sim: exo A: drive left hip (node 1): switched on -> fault' for every change\n"
     "of a drive's state, and runs until SIGINT or SIGTERM (exit 0).\n"
+    "\n"
+    "Each line on stdin 'press EXO BUTTON' or 'release EXO BUTTON' (EXO A or B,\n"
+    "BUTTON red, blue, yellow or green) presses or releases a button of that exo's\n"
+    "handle, as an operator does in run's button test, and prints\n"
+    "'exodyad sim: exo A: handle: red pressed'. Green (the dead-man switch of the\n"
+    "default description) starts held, the others released.\n"
     "\n"
     "options:\n"
     "  -a, --bus-a IF        exo A's drives and sensors (e.g. vcan0); required\n"
@@ -99,6 +107,33 @@ bool parse_number(const char* text, double& out) {
   char* end = nullptr;
   out = std::strtod(text, &end);
   return end != text && *end == '\0' && std::isfinite(out);
+}
+
+// The handle's buttons in their CANopen order (sim::Button).
+constexpr const char* kButtonColors[] = {"red", "blue", "yellow", "green"};
+
+// "press A red": the exo, the button and whether it is pressed; nullopt for anything else.
+struct ButtonCommand {
+  int exo = 0;
+  sim::Button button = sim::Button::Red;
+  bool pressed = false;
+};
+std::optional<ButtonCommand> parse_button_command(const std::string& line) {
+  char verb[16] = {}, exo[8] = {}, color[16] = {}, extra[2] = {};
+  if (std::sscanf(line.c_str(), "%15s %7s %15s %1s", verb, exo, color, extra) != 3)
+    return std::nullopt;
+  ButtonCommand c;
+  const std::string v = verb, e = exo, b = color;
+  if (v != "press" && v != "release") return std::nullopt;
+  c.pressed = v == "press";
+  if (e != "A" && e != "B") return std::nullopt;
+  c.exo = e == "A" ? 0 : 1;
+  for (int k = 0; k < 4; ++k)
+    if (b == kButtonColors[k]) {
+      c.button = static_cast<sim::Button>(k);
+      return c;
+    }
+  return std::nullopt;
 }
 
 // The shipped model: beside an installed binary, else the build's source tree (data_hw_dir).
@@ -282,8 +317,45 @@ int run_sim(int argc, char** argv) {
   for (auto& exo : shown) exo.fill(canopen::Cia402State::NotReadyToSwitchOn);
   report_drive_states();
 
+  // The operator's button lines on stdin, read as they come (stdin may be a terminal or a pipe
+  // that never ends, or /dev/null).
+  std::string typed;
+  int line_number = 0;
+  bool stdin_open = true;
+  const auto read_button_lines = [&] {
+    pollfd p{STDIN_FILENO, POLLIN, 0};
+    while (stdin_open && ::poll(&p, 1, 0) > 0) {
+      char buf[256];
+      const ssize_t n = ::read(STDIN_FILENO, buf, sizeof buf);
+      if (n <= 0) {
+        stdin_open = false;
+        break;
+      }
+      typed.append(buf, static_cast<std::size_t>(n));
+    }
+    for (std::size_t eol; (eol = typed.find('\n')) != std::string::npos;) {
+      const std::string line = typed.substr(0, eol);
+      typed.erase(0, eol + 1);
+      ++line_number;
+      if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+      const std::optional<ButtonCommand> c = parse_button_command(line);
+      if (!c) {
+        std::fprintf(stderr,
+                     "exodyad sim: stdin:%d: not 'press|release A|B red|blue|yellow|green': "
+                     "'%s'\n",
+                     line_number, line.c_str());
+        continue;
+      }
+      dyad->set_button(c->exo, c->button, c->pressed);
+      std::printf("exodyad sim: exo %s: handle: %s %s\n", config.hw[c->exo].name.c_str(),
+                  kButtonColors[static_cast<int>(c->button)], c->pressed ? "pressed" : "released");
+      std::fflush(stdout);
+    }
+  };
+
   while (!g_stop) {
     report_drive_states();
+    read_button_lines();
     if (o.duration &&
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >= *o.duration)
       break;

@@ -74,6 +74,9 @@ void SimDyad::build() {
     p.seed = splitmix64(sm);
     match_sensors_to(config_.hw[i], p.sensors);
     exos_[i] = std::make_unique<SimulatedExo>(p, config_.users[i]);
+    for (int b = 0; b < 4; ++b)
+      if (exos_[i]->sensor_model().button(static_cast<Button>(b)))
+        buttons_[i] = static_cast<std::uint8_t>(buttons_[i] | 1u << b);
   }
   const NodesMode mode = rt_[0].main ? NodesMode::RealTime : NodesMode::Lockstep;
   for (int i = 0; i < 2; ++i)
@@ -148,6 +151,16 @@ void SimDyad::stop() {
   running_ = false;
 }
 
+void SimDyad::set_button(int exo, Button button, bool pressed) {
+  const auto bit = static_cast<std::uint8_t>(1u << static_cast<int>(button));
+  std::uint8_t& b = buttons_.at(exo);
+  b = static_cast<std::uint8_t>(pressed ? b | bit : b & ~bit);
+  if (running_)
+    buttons_mailbox_[exo].store(kButtonsPending | b, std::memory_order_release);
+  else
+    exos_[exo]->set_button(button, pressed);
+}
+
 void SimDyad::run_main(int i) {
   X2Nodes& nodes = *nodes_[i];
   can::Bus& bus = *rt_[i].main;
@@ -167,6 +180,8 @@ void SimDyad::run_main(int i) {
       if (st == can::ReceiveStatus::Down) std::this_thread::sleep_until(next);
       break;
     }
+    if (const std::uint8_t b = buttons_mailbox_[i].exchange(0, std::memory_order_acquire))
+      for (int k = 0; k < 4; ++k) exos_[i]->set_button(static_cast<Button>(k), (b >> k & 1u) != 0);
     const auto now = Clock::now();
     int steps = 0;
     while (next <= now && steps < kMaxCatchUp) {

@@ -82,6 +82,11 @@ class SimDyad {
   // (BusOff: they can neither send nor receive).
   void inject_bus_state(int exo, devices::Channel channel, can::BusState state);
 
+  // The operator at a handle (exodyad sim's stdin), from the thread that owns the dyad: a
+  // running real-time exo applies it at its next period (its thread samples the buttons), a
+  // lockstep one or one not yet started at once.
+  void set_button(int exo, Button button, bool pressed);
+
   // Real time.
   void start();
   void stop();  // joins the threads; idempotent
@@ -108,6 +113,11 @@ class SimDyad {
   std::atomic<bool> stop_{false};
   bool running_ = false;
   std::atomic<std::uint64_t> overruns_{0};
+  // set_button's buttons per exo (bit per Button), and what waits for the exo's thread:
+  // kButtonsPending | the buttons, 0 when nothing is new.
+  static constexpr std::uint8_t kButtonsPending = 0x80;
+  std::array<std::uint8_t, 2> buttons_{};
+  std::array<std::atomic<std::uint8_t>, 2> buttons_mailbox_{};
 };
 
 }  // namespace exodyad::sim
