@@ -156,6 +156,13 @@ int run_repl(int argc, char** argv) {
 
   std::optional<script::HardwareDescription> hw = load_hw_or_report(a.hw);
   if (!hw || !real_time_ready_or_report(*hw)) return kExitInvalid;
+  if (!hw->simulated && isatty(STDIN_FILENO) != 1) {
+    std::fprintf(stderr,
+                 "exodyad repl: %s describes real exos: torque is enabled at a prompt on the "
+                 "terminal, and stdin is not one\n",
+                 hw->file.c_str());
+    return kExitUsage;
+  }
   if (a.seed) {
     if (!hw->simulated) return usage_error("--seed needs the simulated dyad");
     hw->simulator.seed = *a.seed;
@@ -187,7 +194,7 @@ int run_repl(int argc, char** argv) {
   } catch (const script::HostError& e) {
     std::fprintf(stderr, "exodyad repl: %s\n", e.what());
     host->finish();
-    return kExitFailure;
+    return host->torque_declined() ? kExitInterrupted : kExitFailure;
   }
   if (interrupted_early()) {
     host->finish();

@@ -1,8 +1,10 @@
 // exodyad run PROTOCOL [--hw FILE] [--fast] [--yes] [--out DIR] [--seed N] [--display-port N]
 //                      [--display-bind ADDR] [--display-allow CIDR] [--no-display] [--quiet]
+//                      [--repl] [--enable-torque-unattended]
 // Runs a protocol on the dyad (script::EngineHost over the engine): the protocol's checks on the
 // virtual clock first (nothing moves before they passed), then the session folder, start-up,
-// torque enabled explicitly, the protocol with a live status line, the session closed.
+// (real exos) the button test and the torque prompt, torque enabled explicitly, the protocol
+// with a live status line, the session closed.
 // --repl: the REPL shares the Lua thread and the host of steps 4-6.
 #include <getopt.h>
 #include <unistd.h>
@@ -28,15 +30,21 @@ namespace {
 constexpr const char* kRunUsage =
     "usage: exodyad run PROTOCOL [--hw FILE] [--fast] [--yes] [--out DIR] [--seed N]\n"
     "                   [--display-port N] [--display-bind ADDR] [--display-allow CIDR]\n"
-    "                   [--no-display] [--quiet] [--repl]\n"
+    "                   [--no-display] [--quiet] [--repl] [--enable-torque-unattended]\n"
     "\n"
     "Run a protocol on the dyad: first its checks as 'exodyad check' makes them (a\n"
     "virtual clock, and for real exos also a run on the simulated dyad; nothing\n"
     "moves before they pass), then the session folder, the engine's\n"
     "start-up (bus load, nodes, strain-gauge zeroing), torque enabled, the protocol's\n"
     "trials with a live status line on a terminal (trial, time left, gait state, K,\n"
-    "interaction torque RMS, faults), and the session closed. Prints where the\n"
-    "session folder is ('exodyad report DIR' analyses it).\n"
+    "interaction torque RMS, dead-man and e-stop, faults), and the session closed.\n"
+    "Prints where the session folder is ('exodyad report DIR' analyses it).\n"
+    "\n"
+    "On real exos, between the zeroing and the torque: the button test (press and\n"
+    "release each handle's e-stop and dead-man switch when asked, 60 s each) and the\n"
+    "torque prompt, which only 'yes' typed on the terminal answers ('clear' clears\n"
+    "faults, e.g. the button test's e-stop presses; 'abort' ends the run); --yes\n"
+    "does not answer it.\n"
     "\n"
     "Ctrl-C (or SIGTERM) ramps the coupling down to transparency, ends the trial and\n"
     "the run cleanly; a second Ctrl-C stops both exoskeletons at once (safe stop).\n"
@@ -61,12 +69,19 @@ constexpr const char* kRunUsage =
     "                           protocol runs (same commands; no status line; quit\n"
     "                           ends the run as Ctrl-C does; needs --yes if the\n"
     "                           protocol has prompts)\n"
+    "      --enable-torque-unattended\n"
+    "                           real exos: no button test, no torque prompt, torque\n"
+    "                           enabled after the zeroing (a bench test with nobody in\n"
+    "                           the exos); without it a run on real exos needs a\n"
+    "                           terminal\n"
     "  -h, --help               show this help and exit\n"
     "\n"
     "exit status: 0 completed; 1 environment or hardware failure (start-up, a bus, the\n"
-    "session folder, the display); 2 usage; 3 invalid protocol or hardware description\n"
-    "(also a Lua error during a trial, after it was ramped out); 4 stopped by a safety\n"
-    "fault; 130 interrupted (Ctrl-C, SIGTERM, or 'abort' at a prompt).\n";
+    "session folder, the display, a button not seen in the button test); 2 usage\n"
+    "(also real exos without a terminal or --enable-torque-unattended); 3 invalid\n"
+    "protocol or hardware description (also a Lua error during a trial, after it was\n"
+    "ramped out); 4 stopped by a safety fault; 130 interrupted (Ctrl-C, SIGTERM, or\n"
+    "'abort' at a prompt or at the torque prompt).\n";
 
 int usage_error(const std::string& message) {
   std::fprintf(stderr, "exodyad run: %s\n%s", script::printable(message).c_str(), kRunUsage);
@@ -76,14 +91,15 @@ int usage_error(const std::string& message) {
 struct RunArgs {
   std::string protocol, hw, out;
   bool fast = false, yes = false, quiet = false, no_display = false;
-  bool repl = false;  // --repl
+  bool repl = false;        // --repl
+  bool unattended = false;  // --enable-torque-unattended
   std::optional<std::uint64_t> seed;
   display::DisplayOptions display;
 };
 
 // 0 = parsed; otherwise the exit status.
 int parse(int argc, char** argv, RunArgs& a, bool& help) {
-  enum { kPort = 1000, kBind, kAllow, kNoDisplay, kRepl };
+  enum { kPort = 1000, kBind, kAllow, kNoDisplay, kRepl, kUnattended };
   static const option kLong[] = {
       {"hw", required_argument, nullptr, 'w'},
       {"fast", no_argument, nullptr, 'f'},
@@ -95,6 +111,7 @@ int parse(int argc, char** argv, RunArgs& a, bool& help) {
       {"display-allow", required_argument, nullptr, kAllow},
       {"no-display", no_argument, nullptr, kNoDisplay},
       {"repl", no_argument, nullptr, kRepl},
+      {"enable-torque-unattended", no_argument, nullptr, kUnattended},
       {"quiet", no_argument, nullptr, 'q'},
       {"help", no_argument, nullptr, 'h'},
       {nullptr, 0, nullptr, 0},
@@ -138,6 +155,9 @@ int parse(int argc, char** argv, RunArgs& a, bool& help) {
       case kRepl:
         a.repl = true;
         break;
+      case kUnattended:
+        a.unattended = true;
+        break;
       case 'q':
         a.quiet = true;
         break;
@@ -158,6 +178,7 @@ int parse(int argc, char** argv, RunArgs& a, bool& help) {
 }
 
 int exit_status(const script::RunResult& r, const script::EngineHost& host) {
+  if (host.torque_declined()) return kExitInterrupted;  // the operator's word, nothing enabled
   if (!host.failure().empty()) return kExitFailure;
   switch (host.stop_reason()) {
     case script::EngineHost::Stop::kInterrupted:
@@ -221,6 +242,17 @@ int run_run(int argc, char** argv) {
       return kExitInvalid;
     }
   }
+  // Torque on real exos is the operator's answer on the terminal: without one, refused after
+  // the protocol's checks, before any folder or bus exists.
+  if (!hw->simulated && !a.unattended && isatty(STDIN_FILENO) != 1) {
+    std::fprintf(stderr,
+                 "exodyad run: %s describes real exos: torque is enabled at a prompt on the "
+                 "terminal, and stdin is not one (--yes does not answer it); "
+                 "--enable-torque-unattended enables it without, for a bench test with nobody "
+                 "in the exos\n",
+                 script::printable(hw->file).c_str());
+    return kExitUsage;
+  }
   if (interrupted_early()) return kExitInterrupted;
   bool feedback = false;
   for (const script::TrialSpec& t : dry.timeline.trials) feedback = feedback || t.feedback;
@@ -232,6 +264,7 @@ int run_run(int argc, char** argv) {
   o.session.info.protocol_path = dry.timeline.protocol.file;
   o.session.out_dir = a.out;
   o.input_fd = STDIN_FILENO;
+  if (a.unattended) o.torque_start = script::TorqueStart::kUnattended;
   // The live status line on a terminal only: a log or a pipe gets the events, not 5 lines a s.
   o.status = !a.quiet && isatty(STDOUT_FILENO) == 1 ? script::EngineHostOptions::Status::kTerminal
                                                     : script::EngineHostOptions::Status::kNone;

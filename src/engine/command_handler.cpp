@@ -7,6 +7,7 @@ namespace exodyad::engine {
 bool CommandHandler::refuse(const Command& c, const char* reason, CommandTargets& t,
                             const TickLog::Stamp& at) {
   ++rejected_;
+  std::snprintf(last_refusal_, sizeof last_refusal_, "%s", reason);
   char text[192];
   std::snprintf(text, sizeof text, "command %s refused: %s", to_string(c.kind), reason);
   t.log.event(log::EventKind::Info, at, text);

@@ -49,6 +49,8 @@ class CommandHandler {
 
   std::uint64_t applied() const { return applied_; }
   std::uint64_t rejected() const { return rejected_; }
+  // Why the last refused command was refused ("" before the first refusal).
+  const char* last_refusal() const { return last_refusal_; }
 
  private:
   bool refuse(const Command& c, const char* reason, CommandTargets& t, const TickLog::Stamp& at);
@@ -57,6 +59,7 @@ class CommandHandler {
                     CommandEffects& effects, const TickLog::Stamp& at);
 
   std::uint64_t applied_ = 0, rejected_ = 0;
+  char last_refusal_[160] = {};
 };
 
 }  // namespace exodyad::engine

@@ -522,4 +522,16 @@ const char* to_string(TorqueState s) {
   return "?";
 }
 
+const char* to_string(ButtonState s) {
+  switch (s) {
+    case ButtonState::kAbsent:
+      return "none";
+    case ButtonState::kReleased:
+      return "released";
+    case ButtonState::kPressed:
+      return "pressed";
+  }
+  return "?";
+}
+
 }  // namespace exodyad::engine

@@ -196,6 +196,9 @@ class Engine {
   CommandResult disable_torque();
   CommandResult abort_session();  // ramp down, then safe stop of both exos
   CommandResult clear_faults();   // explicit recovery (refused while a fault condition holds)
+  // Commands queued so far: the loop has taken them all once the snapshot's commands_applied +
+  // commands_rejected reach it.
+  std::uint64_t commands_pushed() const { return commands_.pushed(); }
 
   // ---- limits (not while the loop thread runs: before start_up() in real-time mode) ----
   // The protocol's effective limits (the hardware's, tightened by the protocol): WECC's joint

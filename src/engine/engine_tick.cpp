@@ -213,6 +213,7 @@ void Engine::publish() {
   s.aborting = session_end_.active();
   s.commands_applied = handler_.applied();
   s.commands_rejected = handler_.rejected();
+  std::snprintf(s.last_refusal, sizeof s.last_refusal, "%s", handler_.last_refusal());
   s.level = supervisor_.level();
   s.faults = supervisor_.latched_any();
   s.total_faults = supervisor_.total_faults();
@@ -258,6 +259,13 @@ void Engine::publish() {
     x.missing_total = s_.reading[i].missing_total;
     x.held_ticks = held_ticks_[i];
     x.faults = supervisor_.latched(i);
+    const devices::HandleConfig& handle = config_.exo[i].hw.handle;
+    const auto button = [&](int configured, bool pressed) {
+      if (!handle.present || configured < 0) return ButtonState::kAbsent;
+      return pressed ? ButtonState::kPressed : ButtonState::kReleased;
+    };
+    x.dead_man = button(handle.dead_man_button, s_.reading[i].dead_man_held);
+    x.estop = button(handle.estop_button, s_.reading[i].estop_pressed);
   }
   snapshot_.store(s);
   published_time_.store(s_.time, std::memory_order_release);

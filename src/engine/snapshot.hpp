@@ -22,6 +22,12 @@ enum class TorqueState : std::uint8_t {
 };
 const char* to_string(TorqueState s);
 
+// A handle button as the operator sees it: not configured on this exo (the description's
+// handle.present, handle.dead_man_button or handle.estop_button), or pressed or released as the
+// last handle PDO said.
+enum class ButtonState : std::uint8_t { kAbsent, kReleased, kPressed };
+const char* to_string(ButtonState s);  // "none", "released", "pressed"
+
 struct ExoSnapshot {
   model::GaitState gait;
   std::array<double, 5> q{}, qd{};          // rad, rad/s: [pitch, hip_L, knee_L, hip_R, knee_R]
@@ -48,6 +54,8 @@ struct ExoSnapshot {
   std::uint64_t missing_total = 0;  // slot-ticks missed since start-up
   std::uint64_t held_ticks = 0;     // ticks whose estimate was held
   std::uint32_t faults = 0;         // FaultKind bits latched for this exo
+  // The handle: the dead-man switch (pressed = held) and the e-stop.
+  ButtonState dead_man = ButtonState::kAbsent, estop = ButtonState::kAbsent;
 };
 
 struct Snapshot {
@@ -66,6 +74,7 @@ struct Snapshot {
   bool aborting = false;
   std::uint64_t commands_applied = 0;
   std::uint64_t commands_rejected = 0;  // refused in the tick (e.g. a trial while faulted)
+  char last_refusal[160] = {};          // why the last refused command was refused
   // Safety.
   Reaction level = Reaction::kNone;
   std::uint32_t faults = 0;  // FaultKind bits latched for the dyad (any exo)

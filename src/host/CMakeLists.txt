@@ -2,6 +2,6 @@
 # the REPL drive (session folder, bus locks, visual feedback), and the operator's side of a run
 # (the status line, the prompts' answers).
 exodyad_add_layer(host
-  SOURCES engine_host.cpp engine_host_display.cpp operator_terminal.cpp
+  SOURCES engine_host.cpp engine_host_display.cpp operator_start.cpp operator_terminal.cpp
   DEPS exodyad::hardware exodyad::script exodyad::engine exodyad::backends exodyad::display exodyad::log
        exodyad::model exodyad::sim)

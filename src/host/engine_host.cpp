@@ -193,6 +193,21 @@ void EngineHost::bring_up() {
   if (!r.ok) throw HostError("start-up failed: " + r.message);
   for (const engine::SafetyOverride& o : hw_.dyad.safety_overrides)
     log_event(log::EventKind::Info, "safety override: " + o.key + ": " + o.reason);
+  switch (
+      options_.torque_start.value_or(hw_.simulated ? TorqueStart::kDirect : TorqueStart::kAsk)) {
+    case TorqueStart::kDirect:
+      break;
+    case TorqueStart::kAsk:
+      button_test();
+      ask_to_enable_torque();
+      break;
+    case TorqueStart::kUnattended:
+      out() << "torque enabled unattended (--enable-torque-unattended): no button test, no "
+               "prompt; nobody may be in the exos\n";
+      log_event(log::EventKind::Info,
+                "torque enabled unattended: no button test, no torque prompt");
+      break;
+  }
   push(
       "enable_torque", [this] { return engine_->enable_torque(); }, "");
   const double until = engine_->now() + hw_.dyad.supervisor.enable_timeout + 1.0;
@@ -445,7 +460,13 @@ LiveState EngineHost::live_state() const {
       out.coupling.task.r0[a] = e.task_r0[k];
     }
     out.heel_strikes = e.heel_strikes[0];
+    out.dead_man = e.dead_man == engine::ButtonState::kAbsent    ? "none"
+                   : e.dead_man == engine::ButtonState::kPressed ? "held"
+                                                                 : "released";
+    out.estop = engine::to_string(e.estop);
   }
+  for (int k = 0; k < engine::kFaultKinds; ++k)
+    if (s.faults >> k & 1u) l.faults.emplace_back(engine::kFaultTable[k].name);
   return l;
 }
 

@@ -11,7 +11,8 @@
 // Order of a run (cmd_run.cpp):
 //   EngineHost host(hw, options);          // session folder, engine created (no bus touched)
 //   run_protocol(file, host, ...);         // begin_protocol: limits tightened, then start():
-//                                          //   start-up, torque enabled explicitly
+//                                          //   start-up, (real exos) the button test and the
+//                                          //   torque prompt, torque enabled explicitly
 //   host.finish();                         // an open trial ramped out, torque off, log closed
 // Nothing moves before begin_protocol(), which the protocol reaches only after it passed its dry
 // run (the caller runs it on a VirtualHost first).
@@ -61,6 +62,15 @@ class HostError : public std::runtime_error {
 // `exodyad sim`, takes none).
 std::filesystem::path bus_lock_path(std::string_view interface);
 
+// How start() enables the torque after start-up and the strain-gauge zeroing.
+enum class TorqueStart : std::uint8_t {
+  kDirect,  // at once (the simulated dyad: nobody is inside)
+  // The button test (each handle's e-stop and dead-man switch seen pressed and released), then
+  // the torque prompt, which only the operator's 'yes' answers (real exos).
+  kAsk,
+  kUnattended,  // at once, logged as unattended (a bench test with nobody in the exos)
+};
+
 struct EngineHostOptions {
   engine::ClockKind clock = engine::ClockKind::kStepped;
   // The session folder (out_dir or sessions_root) and its description; the host fills in the
@@ -78,7 +88,10 @@ struct EngineHostOptions {
   // feedback and --no-display was not given).
   bool serve_display = false;
   display::DisplayOptions display;
-  double ramp_timeout = 30;            // s of engine time a trial's ramp-out may take at most
+  double ramp_timeout = 30;  // s of engine time a trial's ramp-out may take at most
+  // Default: kDirect on the simulated dyad, kAsk on real exos.
+  std::optional<TorqueStart> torque_start;
+  double button_test_timeout = 60;     // s of engine time for each button's press and release
   engine::TickProbe* probe = nullptr;  // the engine's fault-injection hooks (tests)
 };
 
@@ -121,8 +134,12 @@ class EngineHost final : public ProtocolHost {
   // Why the run ended early, for the exit status.
   enum class Stop : std::uint8_t { kNone, kInterrupted, kFault, kLogFailure };
   Stop stop_reason() const;
-  // The environment failure start() threw (HostError), "" if none: the run's exit status 1.
+  // The environment failure start() threw (HostError), "" if none: the run's exit status 1,
+  // unless torque_declined().
   const std::string& failure() const { return failure_; }
+  // start() ended at the button test or the torque prompt on the operator's word ('abort', end
+  // of input, Ctrl-C): nothing was enabled; failure() says where.
+  bool torque_declined() const { return torque_declined_; }
   std::string stop_message() const;  // "fault: heartbeat_lost (exo B)", "" if none
 
   // An error of the protocol, written into events.csv (an Info event "error: ...").
@@ -142,6 +159,14 @@ class EngineHost final : public ProtocolHost {
   // effective_limits()); the engine logs each changed value with `source`.
   engine::CommandResult set_coupling(const coupling::CouplingSettings& target,
                                      log::ParamSource source);
+  // The operator's recovery (exodyad-safety(7), RECOVERY): the engine's clear_faults, refused
+  // while a condition behind a fault holds. Waits until the loop applied or refused it; the
+  // engine logs either in events.csv. message: what was cleared, or the refusal's reason.
+  struct ClearResult {
+    bool cleared = false;
+    std::string message;
+  };
+  ClearResult clear_faults();
   // The limits in force: the protocol's effective ones once begin_protocol() ran, else the
   // hardware's.
   const SafetyLimits& effective_limits() const {
@@ -178,6 +203,13 @@ class EngineHost final : public ProtocolHost {
 
  private:
   void bring_up();
+  // operator_start.cpp: what stands between start-up and torque on real exos.
+  void button_test();
+  void test_button(int exo, bool estop);
+  void ask_to_enable_torque();
+  [[noreturn]] void decline(const std::string& why);
+  bool operator_present();  // the script thread's wait: no Ctrl-C, the log alive
+  void drain_commands(double timeout);
   void push(const char* what, const std::function<engine::CommandResult()>& command,
             const std::string& where);
   void log_event(log::EventKind kind, const std::string& text);
@@ -195,7 +227,7 @@ class EngineHost final : public ProtocolHost {
   std::unique_ptr<engine::Engine> engine_;
   std::unique_ptr<display::DisplayServer> display_;
   bool started_ = false, finished_ = false, log_ok_ = true;
-  bool trial_open_ = false;
+  bool trial_open_ = false, torque_declined_ = false;
   int trial_index_ = 0;
   double trial_duration_ = 0;
   std::string trial_name_;

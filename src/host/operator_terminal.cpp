@@ -50,6 +50,19 @@ std::string fault_names(std::uint32_t bits) {
   return out;
 }
 
+std::string handle_text(const engine::Snapshot& s) {
+  const auto button = [](engine::ButtonState b, const char* up, const char* down) {
+    return b == engine::ButtonState::kAbsent    ? "none"
+           : b == engine::ButtonState::kPressed ? down
+                                                : up;
+  };
+  const engine::ExoSnapshot& a = s.exo[0];
+  const engine::ExoSnapshot& b = s.exo[1];
+  return std::string("dead-man A ") + button(a.dead_man, "RELEASED", "held") + ", B " +
+         button(b.dead_man, "RELEASED", "held") + " | e-stop A " +
+         button(a.estop, "off", "PRESSED") + ", B " + button(b.estop, "off", "PRESSED");
+}
+
 std::string status_text(const engine::Snapshot& s, int planned_trials, double trial_duration) {
   std::string line = "t " + fixed(s.time, 0) + " s | ";
   if (s.trial != 0) {
@@ -81,6 +94,7 @@ std::string status_text(const engine::Snapshot& s, int planned_trials, double tr
     return m;
   };
   line += " | tau_int RMS A " + fixed(rms(a), 1) + ", B " + fixed(rms(b), 1) + " Nm";
+  line += " | " + handle_text(s);
   if (s.level != engine::Reaction::kNone) line += " | FAULT " + fault_names(s.faults);
   return line;
 }
@@ -110,10 +124,10 @@ void OperatorTerminal::end_status_line() {
 }
 
 std::optional<std::string> OperatorTerminal::ask(const std::string& text,
-                                                 const std::function<bool()>& keep_waiting) {
+                                                 const std::function<bool()>& keep_waiting,
+                                                 const char* choices) {
   end_status_line();
-  out_ << "\n>> " << printable(text, "   ") << "\n   [Enter: continue, 'abort': end the session] "
-       << std::flush;
+  out_ << "\n>> " << printable(text, "   ") << "\n   " << choices << " " << std::flush;
   return read_line(keep_waiting);
 }
 

@@ -24,8 +24,13 @@ std::string fault_names(std::uint32_t faults);
 
 // The status line of a snapshot, without the terminal's control characters:
 // "t 12 s | trial 3/7 walk, 48 s left | A left stance, B flying | K hip 30, knee 10 Nm/rad |
-// tau_int RMS A 1.2, B 0.8 Nm". planned_trials 0: unknown (no "/7").
+// tau_int RMS A 1.2, B 0.8 Nm | dead-man A held, B held | e-stop A off, B off". planned_trials 0:
+// unknown (no "/7").
 std::string status_text(const engine::Snapshot& s, int planned_trials, double trial_duration);
+
+// The handles' buttons of a snapshot, the alarming state in capitals:
+// "dead-man A held, B RELEASED | e-stop A off, B PRESSED" ("none" where none is configured).
+std::string handle_text(const engine::Snapshot& s);
 
 class OperatorTerminal {
  public:
@@ -41,8 +46,10 @@ class OperatorTerminal {
   // blanks. Polls the input so that keep_waiting() runs at least every 100 ms (the engine's
   // loop ticks on; in stepped mode the simulated time simply waits) and a Ctrl-C is never
   // missed; nullopt when keep_waiting() says no, at the end of the input or on a read error.
-  std::optional<std::string> ask(const std::string& text,
-                                 const std::function<bool()>& keep_waiting);
+  // `choices` is the line under the text.
+  std::optional<std::string> ask(const std::string& text, const std::function<bool()>& keep_waiting,
+                                 const char* choices = kPromptChoices);
+  static constexpr const char* kPromptChoices = "[Enter: continue, 'abort': end the session]";
 
  private:
   std::optional<std::string> read_line(const std::function<bool()>& keep_waiting);

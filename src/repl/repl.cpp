@@ -208,6 +208,8 @@ void Repl::feed(const std::string& line) {
         return off();
       case ReplCommandKind::kMark:
         return mark(c.value);
+      case ReplCommandKind::kClear:
+        return clear();
       case ReplCommandKind::kQuit:
         quit_ = true;
         return;
@@ -254,7 +256,9 @@ void Repl::show_state() {
     const engine::ExoSnapshot& e = s.exo[i];
     out() << (i == 0 ? "A" : "B") << ": " << contact_name(e.gait.contact) << ", stance factor "
           << fixed(e.gait.stance_factor, 2) << ", heel strikes " << e.heel_strikes[0] << "/"
-          << e.heel_strikes[1] << ", torque " << engine::to_string(e.torque)
+          << e.heel_strikes[1] << ", torque " << engine::to_string(e.torque) << ", dead-man "
+          << (e.dead_man == engine::ButtonState::kPressed ? "held" : engine::to_string(e.dead_man))
+          << ", e-stop " << engine::to_string(e.estop)
           << (e.faults ? ", faults " + faults_text(e.faults) : std::string()) << "\n";
     std::array<double, 4> q{}, tau{};
     for (int j = 0; j < 4; ++j) {
@@ -374,12 +378,17 @@ void Repl::mark(const std::string& label) {
   out() << "marked at " << fixed(host_.now(), 2) << " s\n" << std::flush;
 }
 
+void Repl::clear() {
+  const EngineHost::ClearResult r = host_.clear_faults();
+  out() << (r.cleared ? "" : "refused: ") << r.message << "\n" << std::flush;
+}
+
 void Repl::watch_safety() {
   const engine::Snapshot s = host_.engine().snapshot();
   if (s.faults == faults_reported_) return;
   if (s.faults & ~faults_reported_)
     out() << "\nsafety: " << engine::to_string(s.level) << " (faults " << faults_text(s.faults)
-          << "); the coupling is off, see 'state'\n"
+          << "); the coupling is off, see 'state', then 'clear' once the cause is gone\n"
           << std::flush;
   faults_reported_ = s.faults;
 }

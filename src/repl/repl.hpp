@@ -82,6 +82,7 @@ class Repl {
   void set_value(const std::string& key, double number, const std::string* word);
   void off();
   void mark(const std::string& label);
+  void clear();
   void request_quit() { quit_ = true; }
   std::ostream& out() const;
   std::string coupling_summary() const;

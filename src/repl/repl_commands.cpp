@@ -61,8 +61,8 @@ ReplCommand parse_repl_command(std::string_view line) {
   static constexpr Bare kBare[] = {
       {"help", ReplCommandKind::kHelp},   {"keys", ReplCommandKind::kKeys},
       {"state", ReplCommandKind::kState}, {"coupling", ReplCommandKind::kCoupling},
-      {"off", ReplCommandKind::kOff},     {"quit", ReplCommandKind::kQuit},
-      {"exit", ReplCommandKind::kQuit},
+      {"off", ReplCommandKind::kOff},     {"clear", ReplCommandKind::kClear},
+      {"quit", ReplCommandKind::kQuit},   {"exit", ReplCommandKind::kQuit},
   };
   for (const Bare& b : kBare)
     if (word == b.word && args.empty()) c.kind = b.kind;
@@ -103,8 +103,8 @@ const std::vector<ReplCommandDoc>& repl_command_docs() {
   static const std::vector<ReplCommandDoc> docs = {
       {"help", "this list"},
       {"state",
-       "the live state: time, trial, torque, faults; per user gait, joint angles, interaction "
-       "torques, applied coupling gains"},
+       "the live state: time, trial, torque, faults; per user gait, dead-man switch and e-stop, "
+       "joint angles, interaction torques, applied coupling gains"},
       {"coupling", "the coupling's target (therapists' units), its ramp and the limits"},
       {"set KEY VALUE",
        "change one coupling value (Lua: set(\"hip.K\", 40)): checked against the limits and "
@@ -112,6 +112,9 @@ const std::vector<ReplCommandDoc>& repl_command_docs() {
       {"keys", "the keys set accepts, with their units"},
       {"off", "ramp the coupling to none (transparency); never refused by the step rule"},
       {"mark TEXT", "an event in the session's log (Lua: mark(\"text\"))"},
+      {"clear",
+       "clear the latched faults (exodyad-safety(7), RECOVERY): refused, with the reason, while "
+       "a cause holds (a dead-man switch released, an e-stop pressed, ...); logged"},
       {"quit", "end the session: coupling ramped out, torque off, log closed (also exit, Ctrl-D)"},
       {"LUA",
        "any Lua: a bare expression prints its value (now(), state().A.angles_deg); unfinished "
@@ -141,7 +144,7 @@ std::string command_help_text() {
 }
 
 std::vector<std::string> repl_command_words() {
-  return {"help", "state", "coupling", "set", "keys", "off", "mark", "quit", "exit"};
+  return {"help", "state", "coupling", "set", "keys", "off", "mark", "clear", "quit", "exit"};
 }
 
 }  // namespace exodyad::script

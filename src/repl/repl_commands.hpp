@@ -19,6 +19,7 @@ enum class ReplCommandKind : std::uint8_t {
   kSet,       // set KEY VALUE (also set KEY = VALUE)
   kOff,       // off
   kMark,      // mark TEXT
+  kClear,     // clear
   kQuit,      // quit, exit
 };
 

@@ -359,7 +359,11 @@ const char* contact_name(model::Contact c) {
 }
 
 void push_user(lua_State* L, const UserLiveState& u) {
-  lua_createtable(L, 0, 6);
+  lua_createtable(L, 0, 8);
+  lua_pushstring(L, u.dead_man.c_str());
+  lua_setfield(L, -2, "dead_man");
+  lua_pushstring(L, u.estop.c_str());
+  lua_setfield(L, -2, "estop");
   lua_pushstring(L, contact_name(u.gait.contact));
   lua_setfield(L, -2, "contact");
   lua_pushnumber(L, u.gait.stance_factor);
@@ -396,9 +400,15 @@ void push_user(lua_State* L, const UserLiveState& u) {
 int state_body(lua_State* L) {
   if (lua_gettop(L) != 0) throw ScriptError(where(L, 1), "state() takes no arguments");
   const LiveState st = ProtocolSession::of(L).host.live_state();
-  lua_createtable(L, 0, 5);
+  lua_createtable(L, 0, 6);
   lua_pushnumber(L, st.time);
   lua_setfield(L, -2, "time");
+  lua_createtable(L, static_cast<int>(st.faults.size()), 0);
+  for (std::size_t i = 0; i < st.faults.size(); ++i) {
+    lua_pushstring(L, st.faults[i].c_str());
+    lua_rawseti(L, -2, static_cast<lua_Integer>(i + 1));
+  }
+  lua_setfield(L, -2, "faults");
   if (!st.trial.empty()) {
     lua_pushstring(L, st.trial.c_str());
     lua_setfield(L, -2, "trial");

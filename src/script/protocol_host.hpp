@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "coupling/settings.hpp"
 #include "model/gait.hpp"
@@ -65,6 +66,9 @@ struct UserLiveState {
   Vec4 tau_int_rms = Vec4::Zero();  // Nm, RMS of the measured interaction torque, last second
   coupling::Gains coupling;         // gains of the channel acting on this user, applied (ramped)
   std::uint64_t heel_strikes = 0;   // of this user's left leg since the session began
+  // The handle of this user's exo: "held", "released" or "none" (no dead-man switch configured);
+  // "pressed", "released" or "none".
+  std::string dead_man = "held", estop = "released";
 };
 
 struct LiveState {
@@ -72,6 +76,7 @@ struct LiveState {
   std::string trial;      // the current trial's name, "" between trials
   double trial_time = 0;  // s since the current trial began
   UserLiveState a, b;
+  std::vector<std::string> faults;  // the latched faults' names (exodyad-safety(7)), any exo
 };
 
 class ProtocolHost {

@@ -133,8 +133,9 @@ TEST(ManPages, ProtocolPageDocumentsEveryFunctionAndKey) {
     if (!c.fields.empty()) expect_documented(p, c.name, c.fields);
   // state(): the keys the scheduler test checks state() against.
   std::vector<FieldDoc> state;
-  for (const char* k : {"time", "trial", "trial_time", "A", "B", "contact", "stance_factor",
-                        "heel_strikes", "angles_deg", "interaction_rms", "coupling"})
+  for (const char* k :
+       {"time", "trial", "trial_time", "faults", "A", "B", "contact", "stance_factor", "dead_man",
+        "estop", "heel_strikes", "angles_deg", "interaction_rms", "coupling"})
     state.push_back(FieldDoc{k, "", "", "", "", ""});
   expect_documented(p, "state", state);
 }

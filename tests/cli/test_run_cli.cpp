@@ -411,6 +411,30 @@ TEST(RunCli, OnRealExosTheChecksIncludeTheSimulatedRun) {
   EXPECT_FALSE(fs::exists(session));
 }
 
+// Torque on real exos is a prompt on the terminal that --yes does not answer: without a
+// terminal the run is refused after the checks, before any folder, lock or bus exists (the
+// interfaces of vcan-dyad.lua do not exist on this kernel: reaching them would be exit 1).
+TEST(RunCli, RealExosWithoutATerminalAreRefusedUnlessUnattendedIsGiven) {
+  test::enter_source_dir();
+  TempDir dir;
+  const fs::path session = dir.path() / "session";
+  Child run(dir, {"run", "protocols/conditions/soft.lua", "--hw", "hw/vcan-dyad.lua", "--yes",
+                  "--no-display", "--out", session.string()});
+  EXPECT_EQ(run.wait(), 2) << run.out() << run.err();
+  EXPECT_NE(run.err().find("describes real exos: torque is enabled at a prompt on the terminal, "
+                           "and stdin is not one (--yes does not answer it); "
+                           "--enable-torque-unattended enables it without"),
+            std::string::npos)
+      << run.err();
+  EXPECT_FALSE(fs::exists(session));
+  // With the option the run goes on to the buses (which this kernel does not have).
+  Child unattended(dir,
+                   {"run", "protocols/conditions/soft.lua", "--hw", "hw/vcan-dyad.lua", "--yes",
+                    "--no-display", "--enable-torque-unattended", "--out", session.string()});
+  EXPECT_EQ(unattended.wait(), 1) << unattended.out() << unattended.err();
+  EXPECT_EQ(unattended.err().find("stdin is not one"), std::string::npos) << unattended.err();
+}
+
 TEST(RunCli, AnOrderlyEndOfARealTimeRunIsNoSafetyReaction) {
   const Interrupted r = interrupt_real_time_run(1);
   EXPECT_EQ(r.status, 130) << r.err;

@@ -98,8 +98,8 @@ TEST(RunCliShared, ABusAnotherProcessIsTheMasterOfIsRefusedBeforeAnythingExists)
   // This test process stands for the other master.
   log::LockFile::Attempt held = log::LockFile::try_acquire(bus_lock_path(bus));
   ASSERT_TRUE(held.lock) << held.error;
-  Child run(dir, {"run", "protocols/conditions/soft.lua", "--yes", "--no-display", "--hw",
-                  hw.string(), "--out", session.string()});
+  Child run(dir, {"run", "protocols/conditions/soft.lua", "--yes", "--no-display",
+                  "--enable-torque-unattended", "--hw", hw.string(), "--out", session.string()});
   EXPECT_EQ(run.wait(), 1);
   EXPECT_EQ(run.err(), "exodyad run: CAN interface '" + bus +
                            "' is in use by another exodyad run (pid " + std::to_string(::getpid()) +

@@ -258,6 +258,22 @@ TEST(EngineHost, AFaultStopsTheRunAndSaysWhich) {
   EXPECT_TRUE(log::read_session_json(r.session() / "session.json").end.closed);
 }
 
+// state() shows each user's dead-man switch and e-stop and the latched faults, in the dry run
+// (the virtual clock's) as on the engine (the simulated handle: the dead-man switch held).
+TEST(EngineHost, StateShowsTheHandlesAndTheFaults) {
+  HostRun r;
+  r.run(
+      "protocol{ name = 'host_test' }\n"
+      "trial{ name = 'look', duration = 1, every = 0.5, each = function(st)\n"
+      "  for _, u in ipairs({ st.A, st.B }) do\n"
+      "    if u.dead_man ~= 'held' or u.estop ~= 'released' or #st.faults ~= 0 then\n"
+      "      error(u.dead_man .. ' ' .. u.estop .. ' ' .. #st.faults)\n"
+      "    end\n"
+      "  end\n"
+      "end }\n");
+  EXPECT_EQ(r.result.status, RunStatus::Completed) << r.result.error;
+}
+
 TEST(EngineHost, NothingStartsBeforeTheProtocolPassedItsDryRun) {
   HostRun r;
   const auto file =

@@ -356,12 +356,13 @@ struct ReplOnHost {
   std::ostringstream host_out, out;
   std::unique_ptr<EngineHost> host;
   std::unique_ptr<Repl> repl;
-  ReplOnHost() {
+  explicit ReplOnHost(engine::TickProbe* probe = nullptr) {
     test::enter_source_dir();
     EngineHostOptions o;
     o.clock = engine::ClockKind::kStepped;
     o.session.out_dir = dir.path() / "session";
     o.out = &host_out;
+    o.probe = probe;
     host = std::make_unique<EngineHost>(load_hardware("hw/sim-dyad.lua"), std::move(o));
     host->start();
     ReplOptions ro;
@@ -392,6 +393,60 @@ TEST(ReplOnTheEngine, ALoopOfSetsCannotOutrunTheRamp) {
                              "value; applied on A now: 50 Nm/rad, still ramping to 75"),
             std::string::npos)
       << r.out.str();
+}
+
+// User B's e-stop, pressed while `pressed` is set.
+class EstopB final : public engine::TickProbe {
+ public:
+  void after_read(int exo, devices::X2Reading& reading) override {
+    if (exo == 1 && pressed) reading.estop_pressed = true;
+  }
+  bool pressed = false;
+};
+
+// The buttons in `state` and in state(), and `clear` under the recovery rules: refused while the
+// e-stop is pressed, applied once it is released, both logged.
+TEST(ReplOnTheEngine, StateShowsTheButtonsAndClearRecoversOnceTheEstopIsReleased) {
+  EstopB estop;
+  ReplOnHost r(&estop);
+  r.repl->feed("state");
+  EXPECT_NE(r.out.str().find("dead-man held, e-stop released"), std::string::npos) << r.out.str();
+  r.repl->feed("clear");
+  EXPECT_NE(r.out.str().find("nothing to clear"), std::string::npos) << r.out.str();
+
+  estop.pressed = true;
+  r.host->engine().run_until(r.host->now() + 0.1);
+  r.out.str("");
+  r.repl->feed("state");
+  EXPECT_NE(r.out.str().find("dead-man held, e-stop pressed, faults emergency_stop"),
+            std::string::npos)
+      << r.out.str();
+  r.out.str("");
+  r.repl->feed("state().B.estop .. ' ' .. state().A.estop .. ' ' .. state().faults[1]");
+  EXPECT_NE(r.out.str().find("pressed released emergency_stop"), std::string::npos) << r.out.str();
+  r.out.str("");
+  r.repl->feed("clear");
+  EXPECT_NE(r.out.str().find("refused: exo B: emergency_stop still holds"), std::string::npos)
+      << r.out.str();
+  EXPECT_NE(r.host->engine().snapshot().faults, 0u);
+
+  estop.pressed = false;  // (the host's waits end at a fault: the engine's own clock here)
+  r.host->engine().run_until(r.host->now() + 0.1);
+  r.out.str("");
+  r.repl->feed("clear");
+  EXPECT_NE(r.out.str().find("faults cleared (emergency_stop)"), std::string::npos) << r.out.str();
+  EXPECT_EQ(r.host->engine().snapshot().faults, 0u);
+  r.out.str("");
+  r.repl->feed("#state().faults");
+  EXPECT_EQ(r.out.str(), "0\n");
+  r.repl.reset();
+  r.host->finish();
+  std::ifstream file(r.dir.path() / "session" / "events.csv");
+  const std::string events{std::istreambuf_iterator<char>(file), {}};
+  EXPECT_NE(events.find("command clear_faults refused: exo B: emergency_stop still holds"),
+            std::string::npos)
+      << events;
+  EXPECT_NE(events.find("faults cleared by the operator"), std::string::npos) << events;
 }
 
 // `exodyad run --repl`: the REPL and the protocol share one Lua state, so the libraries are

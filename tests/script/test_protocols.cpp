@@ -369,7 +369,7 @@ TEST(Scheduler, StateKeysAreTheDocumentedOnes) {
       "A.coupling.Kx A.coupling.Ky A.coupling.neutral_cm.x "
       "A.coupling.neutral_cm.y A.coupling.neutral_deg.hip_left "
       "A.coupling.neutral_deg.hip_right A.coupling.neutral_deg.knee_left "
-      "A.coupling.neutral_deg.knee_right A.heel_strikes "
+      "A.coupling.neutral_deg.knee_right A.dead_man A.estop A.heel_strikes "
       "A.interaction_rms.hip_left A.interaction_rms.hip_right "
       "A.interaction_rms.knee_left A.interaction_rms.knee_right "
       "A.stance_factor";

@@ -125,20 +125,15 @@ class Commissioning : public ::testing::Test {
     args.insert(args.begin(), exodyad_binary());
     return run_command(args, &out, ChildProcess::Stderr::ToStdout, timeout);
   }
-  // A run of `protocol` on `description`, in `dir`, as an operator without a terminal starts it.
+  // A run of `protocol` on `description`, in `dir`, as a bench test without a terminal starts
+  // it (torque enabled unattended: nobody in the simulated exos).
   std::vector<std::string> run_args(const fs::path& dir, const std::string& description,
                                     const std::string& protocol) {
     write_file(dir / "hw.lua", description);
     write_file(dir / "protocol.lua", protocol);
-    return {"run",
-            (dir / "protocol.lua").string(),
-            "--hw",
-            (dir / "hw.lua").string(),
-            "--yes",
-            "--no-display",
-            "--quiet",
-            "--out",
-            (dir / "session").string()};
+    return {"run",   (dir / "protocol.lua").string(), "--hw",         (dir / "hw.lua").string(),
+            "--yes", "--enable-torque-unattended",    "--no-display", "--quiet",
+            "--out", (dir / "session").string()};
   }
   static std::string drive(int exo, int joint) {
     return std::string("exodyad sim: exo ") + (exo == 0 ? "A" : "B") + ": drive " + kJoints[joint] +
