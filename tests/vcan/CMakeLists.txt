@@ -71,3 +71,11 @@ exodyad_add_test(test_vcan_commissioning
   SOURCES test_vcan_commissioning.cpp
   LIBS exodyad_vcan_support
   LABELS vcan)
+
+# The start on real exos (the button test, the torque prompt, clear): `exodyad sim` with its
+# stdin as the handles, `exodyad run` on a pseudo-terminal, this process listening on the buses.
+exodyad_add_test(test_vcan_operator
+  SOURCES test_vcan_operator.cpp
+  LIBS exodyad::can exodyad_vcan_support
+  LABELS vcan)
+target_link_libraries(test_vcan_operator PRIVATE util)
