@@ -264,7 +264,7 @@ int run_run(int argc, char** argv) {
   o.session.info.protocol_path = dry.timeline.protocol.file;
   o.session.out_dir = a.out;
   o.input_fd = STDIN_FILENO;
-  if (a.unattended) o.torque_start = script::TorqueStart::kUnattended;
+  if (a.unattended && !hw->simulated) o.torque_start = script::TorqueStart::kUnattended;
   // The live status line on a terminal only: a log or a pipe gets the events, not 5 lines a s.
   o.status = !a.quiet && isatty(STDOUT_FILENO) == 1 ? script::EngineHostOptions::Status::kTerminal
                                                     : script::EngineHostOptions::Status::kNone;

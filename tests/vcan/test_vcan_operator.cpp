@@ -64,7 +64,8 @@ class RunOnPty {
     return true;
   }
   bool wait_for(const std::string& needle, Seconds timeout, std::size_t from = 0) {
-    const auto end = SteadyClock::now() + std::chrono::duration_cast<SteadyClock::duration>(timeout);
+    const auto end =
+        SteadyClock::now() + std::chrono::duration_cast<SteadyClock::duration>(timeout);
     while (out_.find(needle, from) == std::string::npos) {
       if (SteadyClock::now() >= end || !read_some(100ms)) return false;
     }
@@ -75,7 +76,8 @@ class RunOnPty {
     ASSERT_EQ(::write(master_, bytes.data(), bytes.size()), static_cast<ssize_t>(bytes.size()));
   }
   std::optional<int> wait_exit(Seconds timeout) {
-    const auto end = SteadyClock::now() + std::chrono::duration_cast<SteadyClock::duration>(timeout);
+    const auto end =
+        SteadyClock::now() + std::chrono::duration_cast<SteadyClock::duration>(timeout);
     while (SteadyClock::now() < end) {
       int status = 0;
       if (::waitpid(pid_, &status, WNOHANG) == pid_) {
@@ -144,17 +146,18 @@ std::string hands_for(const std::string& line) {
 TEST(OperatorOnVcan, TheButtonTestAndThePromptComeBeforeAnyEnableOperation) {
   EXODYAD_REQUIRE_VCAN("vcan0");
   EXODYAD_REQUIRE_VCAN("vcan1");
-  // 100 Hz: what is tested is the order of the start, not the rate (the emulated guest).
-  ChildProcess sim({exodyad_binary(), "sim", "--bus-a", "vcan0", "--bus-b", "vcan1", "--period",
-                    "10"},
-                   true, ChildProcess::Stderr::ToStdout);
+  // 50 Hz: what is tested is the order of the start, not the rate (in the emulated guest on a
+  // busy host the strain-gauge PDOs came too late for the zeroing at 100 Hz).
+  ChildProcess sim(
+      {exodyad_binary(), "sim", "--bus-a", "vcan0", "--bus-b", "vcan1", "--period", "20"}, true,
+      ChildProcess::Stderr::ToStdout);
   ASSERT_TRUE(sim.wait_for_output("exodyad sim: ready", 60s)) << sim.output();
-  const fs::path dir = fs::path(::testing::TempDir()) /
-                       ("exodyad-vcan-operator-" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::path(::testing::TempDir()) / ("exodyad-vcan-operator-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
-  std::ofstream(dir / "hw.lua") << lab_on_vcan(
-      "{ drive_mode = \"cst\", pdo_layout = \"compact\" }", 100);
+  std::ofstream(dir / "hw.lua") << lab_on_vcan("{ drive_mode = \"cst\", pdo_layout = \"compact\" }",
+                                               50);
   std::ofstream(dir / "protocol.lua")
       << "trial{ name = 'transparent', duration = 1, coupling = joint{ K = 0 } }\n";
   const EnableListener listener;
