@@ -66,14 +66,15 @@ TEST_F(CalibrateCli, UsageErrors) {
   }
 }
 
-// Real exos (vcan interfaces: the refusal comes before any bus is opened) without a calibration.
+// Real exos (vcan interfaces: the refusal comes before any bus is opened) without a calibration;
+// unattended, so that the terminal's check (no terminal here) lets it through to this one.
 TEST_F(CalibrateCli, RunOnRealExosRefusesAMissingCalibrationWith6) {
   const fs::path hw = dir_.write(
       "lab.lua",
       "return { A = { can_interface = \"vcan0\", imu_interface = \"vcan1\" }, B = { can_interface "
       "= \"vcan2\", imu_interface = \"vcan3\" } }\n");
   Child c(dir_, {"run", "--hw", hw.string(), "--out", (dir_.path() / "s").string(),
-                 "protocols/conditions/soft.lua"});
+                 "--enable-torque-unattended", "protocols/conditions/soft.lua"});
   EXPECT_EQ(c.wait_at_most(std::chrono::seconds(60)), 6);
   EXPECT_NE(c.err().find("exodyad run: no calibration of these exos"), std::string::npos)
       << c.err();

@@ -448,11 +448,13 @@ TEST(RunCli, RealExosWithoutATerminalAreRefusedUnlessUnattendedIsGiven) {
             std::string::npos)
       << run.err();
   EXPECT_FALSE(fs::exists(session));
-  // With the option the run goes on to the buses (which this kernel does not have).
+  // With the option the run goes on to its next check: these exos have no calibration (6).
   Child unattended(dir,
                    {"run", "protocols/conditions/soft.lua", "--hw", "hw/vcan-dyad.lua", "--yes",
                     "--no-display", "--enable-torque-unattended", "--out", session.string()});
-  EXPECT_EQ(unattended.wait(), 1) << unattended.out() << unattended.err();
+  EXPECT_EQ(unattended.wait(), 6) << unattended.out() << unattended.err();
+  EXPECT_NE(unattended.err().find("no calibration of these exos"), std::string::npos)
+      << unattended.err();
   EXPECT_EQ(unattended.err().find("stdin is not one"), std::string::npos) << unattended.err();
 }
 
