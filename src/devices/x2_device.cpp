@@ -180,11 +180,23 @@ const X2Reading& X2Device::read(can::Clock::time_point deadline, Time now) {
   decode(now);
   update_missing(now);
   if (started_) {
-    // start(): Switched On is requested once each drive has reported a state.
+    // start(): Switched On is requested once each drive has reported a state. A drive found in
+    // Fault gets one fault reset first: the usual one is the last session's own (its heartbeat
+    // stopped when the previous command exited, and the drive reacted as its 0x6007 says, e.g.
+    // after `exodyad calibrate`). A reset moves nothing; a fault whose cause persists comes back
+    // and start-up reports the drive in fault after its reset.
     for (int j = 0; j < kJoints; ++j) {
       canopen::Cia402Drive& d = *drives_[j];
-      if (!(switch_on_requested_ >> j & 1u) && d.has_statusword() &&
+      const auto bit = static_cast<std::uint8_t>(1u << j);
+      if (!(switch_on_requested_ & bit) && d.has_statusword() &&
           d.state() != Cia402State::Unknown) {
+        if (d.faulted()) {  // (a fault reaction ends in Fault, where a reset is taken)
+          if (d.state() == Cia402State::Fault && !(fault_reset_sent_ & bit)) {
+            d.request(Cia402Goal::FaultReset, now);
+            fault_reset_sent_ |= bit;
+          }
+          continue;
+        }
         d.request(Cia402Goal::SwitchedOn, now);
         switch_on_requested_ |= static_cast<std::uint8_t>(1u << j);
       }
@@ -405,6 +417,11 @@ void X2Device::drain_master_events() {
     const NodeInfo i = node_info(config_, e.node);
     e.role = i.role;
     e.index = i.index;
+    // A drive start() found in Fault, before it asked for Switched On: that fault is the
+    // start-up's to reset (it fails the start-up if it persists), not one of this session.
+    if (e.kind == X2EventKind::DriveFault && i.role == NodeRole::Drive && started_ &&
+        !(switch_on_requested_ & (1u << i.index)))
+      continue;
     events_.push(e);
   }
 }

@@ -202,6 +202,7 @@ class X2Device {
   std::uint32_t fault_slots_ = 0;  // slots in PdoMissingFault
   bool started_ = false;
   std::uint8_t switch_on_requested_ = 0;  // bit per drive
+  std::uint8_t fault_reset_sent_ = 0;     // bit per drive: found in Fault by start()
   std::uint64_t imu_malformed_seen_ = 0;
   Time started_at_{};
   std::uint64_t cycle_ = 0;

@@ -163,6 +163,7 @@ void X2Device::start(Time now) {
   started_ = true;
   started_at_ = now;
   switch_on_requested_ = 0;
+  fault_reset_sent_ = 0;
 }
 
 bool X2Device::switched_on() const {
@@ -191,6 +192,7 @@ StartupResult X2Device::switch_on_status(Time now) const {
     std::snprintf(sw, sizeof sw, "0x%04X", d.statusword());
     r.message += (first ? "" : ", ") + describe_node(config_, d.node()) + " in " +
                  canopen::to_string(d.state()) +
+                 (fault_reset_sent_ >> j & 1u ? " after a fault reset" : "") +
                  (d.has_statusword() ? std::string(" (statusword ") + sw + ")"
                                      : std::string(" (no statusword received)"));
     r.failed_nodes.push_back(d.node());

@@ -242,8 +242,22 @@ TEST_F(X2Faults, ADriveThatCannotSwitchOnIsNamed) {
   nodes->raise_drive_fault(1, 0x3210, /*persistent=*/true);  // over-voltage, stays
   const devices::StartupResult r = dev->start_up(clock);
   ASSERT_FALSE(r.ok);
-  EXPECT_THAT(r.message, HasSubstr("node 2 (drive, left knee) in fault (statusword 0x"));
+  EXPECT_THAT(r.message,
+              HasSubstr("node 2 (drive, left knee) in fault after a fault reset (statusword 0x"));
   EXPECT_EQ(r.failed_nodes, (std::vector<NodeId>{2}));
+}
+
+// A drive found in Fault at start-up whose cause is gone (the usual one: the last command's
+// heartbeat stopped and the drive reacted as its 0x6007 says): start-up resets it and switches
+// it on, and that fault is not reported to the session as one of its own.
+TEST_F(X2Faults, ADriveFoundInAFaultThatResetsIsSwitchedOn) {
+  build();
+  nodes->raise_drive_fault(1, 0x8130, /*persistent=*/false);  // heartbeat error, gone
+  const devices::StartupResult r = dev->start_up(clock);
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_EQ(nodes->drive_state(1), canopen::Cia402State::SwitchedOn);
+  devices::X2Event e;
+  while (dev->pop_event(e)) EXPECT_NE(e.kind, devices::X2EventKind::DriveFault) << e.node;
 }
 
 TEST_F(X2Faults, MissedPdosBeforeTheBoundAreFlaggedNotUsed) {
