@@ -2,7 +2,10 @@
 // The lab's description for two simulated X2s on vcan0 and vcan1 (`exodyad sim` in another
 // process): what the vcan tests of commissioning and of the operator's start run `exodyad run`
 // on, as real exos.
+#include <filesystem>
 #include <string>
+
+#include "vcan/child_process.hpp"
 
 namespace exodyad::vcan_test {
 
@@ -47,6 +50,15 @@ inline std::string lab_on_vcan(const std::string& drive_setup, int rate_hz = 333
          ",\n"
          "  overrides = {\n" +
          overrides + "  },\n}\n";
+}
+
+// `exodyad calibrate --yes all` of the description at `hw` against `exodyad sim` (torque off; the
+// simulated users stand until it is on), as a lab calibrates before its first run on real exos,
+// which refuse to run without. Writes the calibration file beside `hw`.
+inline ExitInfo calibrate_on_vcan(const std::filesystem::path& hw, std::string& output) {
+  return run_command(
+      {exodyad_binary(), "calibrate", "--hw", hw.string(), "--yes", "--window", "0.5", "all"},
+      &output, ChildProcess::Stderr::ToStdout, 240s);
 }
 
 }  // namespace exodyad::vcan_test

@@ -93,6 +93,15 @@ class Commissioning : public ::testing::Test {
             "--yes", "--enable-torque-unattended",    "--no-display", "--quiet",
             "--out", (dir / "session").string()};
   }
+  // The calibration every run on real exos needs, made against the simulated X2s.
+  void calibrate(const fs::path& dir) {
+    std::string out;
+    const ExitInfo e = calibrate_on_vcan(dir / "hw.lua", out);
+    ASSERT_TRUE(e.exited && e.code == 0) << e.describe() << "\n"
+                                         << out << "\nsim:\n"
+                                         << sim->output();
+    ASSERT_TRUE(fs::exists(dir / "hw.calibration.lua")) << out;
+  }
   static std::string drive(int exo, int joint) {
     return std::string("exodyad sim: exo ") + (exo == 0 ? "A" : "B") + ": drive " + kJoints[joint] +
            " (node " + std::to_string(joint + 1) + "): ";
@@ -126,14 +135,10 @@ TEST_F(Commissioning, ProbeOfTheFactoryStateShowsItsDifferencesFromTheDescriptio
 // (EXODYAD_VCAN_GUEST) at 100 Hz: there both processes, eight drives and their sensor nodes share
 // two emulated CPUs, and at 333 Hz the strain-gauge PDOs arrived too late for the zeroing's
 // 4 s (seen on a host at load 10); what the guest tests is the layout across processes.
-// DISABLED: an open finding, not yet diagnosed. In the guest at 100 Hz this run stops about
-// 2.6 s into the trial with strain_saturated (exo B right knee 150.9 Nm for 3 samples, limit
-// 140 Nm), with the coupling at K = 0 as well as K = 70. The same description on the in-process
-// simulated dyad on the stepped clock completes at 100 and 333 Hz, K = 0 and K = 70, without a
-// fault: what differs is real time across processes (the simulated nodes' own timing in the
-// factory state, or late PDOs). Until it is understood, profile torque on the factory layout
-// is unverified in real time by anything but CORC's use of it on real drives.
-TEST_F(Commissioning, DISABLED_AHardCoupledTrialInProfileTorqueWithTheFactoryLayoutCompletes) {
+// This run is what found the kinematic filter's chain of impulses (one late sample froze the
+// interaction estimate for up to 0.67 s, and strain_saturated stopped the trial): across
+// processes the samples arrive with the jitter a stepped clock never has.
+TEST_F(Commissioning, AHardCoupledTrialInProfileTorqueWithTheFactoryLayoutCompletes) {
   const bool emulated = std::getenv("EXODYAD_VCAN_GUEST") != nullptr;
   const int rate_hz = emulated ? 100 : 333;
   start_sim({"--period", emulated ? "10" : "3"});
@@ -141,8 +146,10 @@ TEST_F(Commissioning, DISABLED_AHardCoupledTrialInProfileTorqueWithTheFactoryLay
   const std::string description = lab_on_vcan(
       "{ drive_mode = \"profile_torque\", pdo_layout = \"factory\", abort_connection_option = 1 }",
       rate_hz);
+  std::vector<std::string> args = run_args(dir, description, trial(5));
+  calibrate(dir);
   std::string out;
-  const ExitInfo e = exodyad(run_args(dir, description, trial(5)), out);
+  const ExitInfo e = exodyad(args, out);
   std::ifstream events_file(dir / "session" / "events.csv");
   const std::string events{std::istreambuf_iterator<char>(events_file), {}};
   ASSERT_TRUE(e.exited && e.code == 0) << e.describe() << "\n"
@@ -152,10 +159,16 @@ TEST_F(Commissioning, DISABLED_AHardCoupledTrialInProfileTorqueWithTheFactoryLay
   std::ifstream session(dir / "session" / "session.json");
   const std::string json{std::istreambuf_iterator<char>(session), {}};
   EXPECT_THAT(json, HasSubstr("\"rate_hz\": " + std::to_string(rate_hz))) << json;
+  // (what the simulator printed is read as it is waited for)
   for (int i = 0; i < 2; ++i)
     for (int j = 0; j < 4; ++j)
-      EXPECT_THAT(sim->output(), HasSubstr(drive(i, j) + "switched on -> operation enabled"));
-  EXPECT_THAT(sim->output(), Not(HasSubstr("-> fault")));
+      EXPECT_TRUE(sim->wait_for_output(drive(i, j) + "switched on -> operation enabled", 30s))
+          << drive(i, j) << "\n"
+          << sim->output();
+  // The drives faulted by themselves between calibrate and run (their heartbeat consumer, as
+  // the start-up set it, saw calibrate's master go) and run's start-up reset them; none since.
+  const std::size_t enabled = sim->output().rfind("switched on -> operation enabled");
+  EXPECT_THAT(sim->output().substr(enabled), Not(HasSubstr("-> fault")));
   std::printf("[ measured ] profile torque, factory layout, %d Hz, 5 s hard trial:\n%s\n", rate_hz,
               out.c_str());
 }
@@ -170,6 +183,7 @@ TEST_F(Commissioning, SigkillOfTheEngineStopsEveryDriveByTheReactionTheStartUpWr
       "{ drive_mode = \"profile_torque\", pdo_layout = \"factory\", abort_connection_option = 2 }",
       100);
   std::vector<std::string> argv = run_args(dir, description, trial(30));
+  calibrate(dir);
   argv.insert(argv.begin(), exodyad_binary());
   ChildProcess run(argv, false, ChildProcess::Stderr::ToStdout);
   for (int i = 0; i < 2; ++i)
@@ -200,7 +214,8 @@ TEST_F(Commissioning, DrivesWhoseAbortOptionIsZeroAreReportedAndRefused) {
   EXPECT_THAT(out, HasSubstr("0 (no action)"));
 
   // The description writes 1: the drive refuses the write. It keeps the drive's: start-up
-  // refuses the 0 before writing anything.
+  // refuses the 0 before writing anything. The start-up of the lab's first command on real exos,
+  // calibrate (run refuses them uncalibrated before its start-up), is run's.
   const std::pair<const char*, const char*> cases[] = {
       {"1",
        "X2 'A': node 1 (drive, left hip): writing 1 to 0x6007:00 abort connection option "
@@ -210,14 +225,15 @@ TEST_F(Commissioning, DrivesWhoseAbortOptionIsZeroAreReportedAndRefused) {
        "action)"}};
   for (const auto& [option, message] : cases) {
     const fs::path dir = scratch(std::string("abort-zero") + option);
-    e = exodyad(run_args(dir,
-                         lab_on_vcan("{ drive_mode = \"profile_torque\", pdo_layout = "
-                                     "\"factory\", abort_connection_option = " +
-                                     std::string(option) + " }"),
-                         trial(5)),
-                out);
+    (void)run_args(dir,
+                   lab_on_vcan("{ drive_mode = \"profile_torque\", pdo_layout = "
+                               "\"factory\", abort_connection_option = " +
+                               std::string(option) + " }"),
+                   trial(5));
+    e = calibrate_on_vcan(dir / "hw.lua", out);
     EXPECT_TRUE(e.exited && e.code == 1) << e.describe() << "\n" << out;
     EXPECT_THAT(out, HasSubstr(message));
+    EXPECT_FALSE(fs::exists(dir / "hw.calibration.lua"));
   }
   EXPECT_THAT(sim->output(), Not(HasSubstr("-> switched on")));
 }
@@ -226,9 +242,8 @@ TEST_F(Commissioning, CstOnDrivesWithoutMode10IsRefusedNamingTheObject) {
   start_sim({"--supported-modes", "0x1ED"});
   const fs::path dir = scratch("no-cst");
   std::string out;
-  const ExitInfo e = exodyad(
-      run_args(dir, lab_on_vcan("{ drive_mode = \"cst\", pdo_layout = \"compact\" }"), trial(5)),
-      out);
+  (void)run_args(dir, lab_on_vcan("{ drive_mode = \"cst\", pdo_layout = \"compact\" }"), trial(5));
+  const ExitInfo e = calibrate_on_vcan(dir / "hw.lua", out);  // its start-up is run's
   EXPECT_TRUE(e.exited && e.code == 1) << e.describe() << "\n" << out;
   EXPECT_THAT(out, HasSubstr("X2 'A': node 1 (drive, left hip): 0x6502 supported drive modes "
                              "0x000001ED has no cyclic synchronous torque (10)"));

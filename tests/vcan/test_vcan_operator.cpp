@@ -161,6 +161,13 @@ TEST(OperatorOnVcan, TheButtonTestAndThePromptComeBeforeAnyEnableOperation) {
                                                50);
   std::ofstream(dir / "protocol.lua")
       << "trial{ name = 'transparent', duration = 1, coupling = joint{ K = 0 } }\n";
+  {
+    std::string out;
+    const ExitInfo c = calibrate_on_vcan(dir / "hw.lua", out);
+    ASSERT_TRUE(c.exited && c.code == 0) << c.describe() << "\n"
+                                         << out << "\nsim:\n"
+                                         << sim.output();
+  }
   const EnableListener listener;
   RunOnPty run({"run", (dir / "protocol.lua").string(), "--hw", (dir / "hw.lua").string(),
                 "--no-display", "--quiet", "--out", (dir / "session").string()});
