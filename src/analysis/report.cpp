@@ -117,9 +117,9 @@ Report make_report(const std::filesystem::path& session_dir, const ReportOptions
     }
     report.trials.push_back(std::move(out));
   }
+  report.timing = session.file.loop_timing;  // before metrics.txt, which prints it first
   write_file(report.dir / "metrics.csv", metrics_csv(report));
   write_file(report.dir / "metrics.txt", metrics_text(report));
-  report.timing = session.file.loop_timing;
   if (options.plots)
     report.plots = write_plots(report.dir, analysed, report.timing ? &*report.timing : nullptr,
                                options.gnuplot);

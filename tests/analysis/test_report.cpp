@@ -344,6 +344,8 @@ TEST_F(ReportTest, TheLoopTimingIsPrintedAndDrawnByGnuplot) {
   for (const std::string& e : r.plots.errors) ADD_FAILURE() << e;
   EXPECT_TRUE(r.complete());
   ASSERT_TRUE(r.timing);
+  // What `exodyad report` prints and the metrics.txt it writes, which a user opens later.
+  EXPECT_EQ(slurp(r.dir / "metrics.txt"), metrics_text(r));
   const std::string txt = metrics_text(r);
   EXPECT_NE(txt.find("\n" + log::timing_summary(*r.timing) + "\n"), std::string::npos) << txt;
   EXPECT_NE(txt.find("real-time: SCHED_FIFO 80 granted, memory locked"), std::string::npos);
