@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <memory>
 #include <sstream>
 #include <vector>
 
@@ -31,20 +32,34 @@ double percentile(std::vector<double>& v, double p) {
   return v[k];
 }
 
+// An engine on the simulated dyad, started up with torque on; nullptr (and the benchmark
+// skipped) when start-up fails.
+std::unique_ptr<engine::Engine> started_engine(const engine::DyadConfig& c, engine::EngineOptions o,
+                                               benchmark::State& state) {
+  auto e = engine::Engine::create(c, backends::make_simulated_backend(c), std::move(o));
+  if (!e->start_up().ok || !e->enable_torque()) {
+    state.SkipWithError("start-up failed");
+    return nullptr;
+  }
+  return e;
+}
+
+coupling::CouplingSettings hard_joint_coupling() {
+  coupling::CouplingSettings hard;
+  hard.space = coupling::Space::Joint;
+  hard.gains.joint.K.setConstant(70);
+  hard.gains.joint.C.setConstant(10);
+  return hard;
+}
+
 void BM_EngineTickLockstep(benchmark::State& state) {
   engine::DyadConfig c = backends::simulated_dyad_defaults(EXODYAD_SOURCE_DIR "/hw/x2.urdf");
   std::ostringstream out;
   engine::EngineOptions o;
   o.out = &out;
-  auto e = engine::Engine::create(c, backends::make_simulated_backend(c), std::move(o));
-  if (!e->start_up().ok || !e->enable_torque()) {
-    state.SkipWithError("start-up failed");
-    return;
-  }
-  coupling::CouplingSettings hard;
-  hard.space = coupling::Space::Joint;
-  hard.gains.joint.K.setConstant(70);
-  hard.gains.joint.C.setConstant(10);
+  auto e = started_engine(c, std::move(o), state);
+  if (!e) return;
+  const coupling::CouplingSettings hard = hard_joint_coupling();
   e->run_ticks(20);
   if (!e->set_coupling(hard)) state.SkipWithError("coupling refused");
   e->run_ticks(700);  // ramped in (K: 70 / 50 per s = 1.4 s)
@@ -79,15 +94,9 @@ void BM_EngineLoopRealTime(benchmark::State& state) {
   engine::EngineOptions o;
   o.clock = engine::ClockKind::kRealTime;
   o.out = &out;
-  auto e = engine::Engine::create(c, backends::make_simulated_backend(c), std::move(o));
-  if (!e->start_up().ok || !e->enable_torque()) {
-    state.SkipWithError("start-up failed");
-    return;
-  }
-  coupling::CouplingSettings hard;
-  hard.space = coupling::Space::Joint;
-  hard.gains.joint.K.setConstant(70);
-  hard.gains.joint.C.setConstant(10);
+  auto e = started_engine(c, std::move(o), state);
+  if (!e) return;
+  const coupling::CouplingSettings hard = hard_joint_coupling();
   e->wait_until(e->now() + 0.1);
   if (!e->set_coupling(hard)) state.SkipWithError("coupling refused");
   e->wait_until(e->now() + 1.5);  // ramped in
